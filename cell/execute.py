@@ -1,0 +1,345 @@
+"""Physics execution of a schedule: position-controlled robots, magnet welds, what happened.
+
+`execute_schedule` resets the world (parts at their initial poses, robots at the schedule's
+start, every weld off) and steps MuJoCo through the schedule: a moving robot's actuators track
+`path.sample(t)`; a grasp switches the gripper-part weld on at the current relative pose (so
+nothing jumps) and closes the fingers; a fasten switches a goal joint's part-part weld on once
+the two parts are within tolerance of their goal relative pose; a release switches the weld off
+and opens the fingers. While stepping it records robot-robot contacts (physics steps with any
+contact between geoms of two different robots) and dropped parts (a part that was picked up,
+is not in a weld group that some gripper holds, and fell more than `drop_m` or touched the
+floor). The first step that cannot be carried out stops the run with its reason.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from scenarios.errors import InputError
+from scenarios.poses import Pose
+
+from .schedule import Fasten, Grasp, Handoff, Move, Parallel, Release, Schedule, Step
+from .success import weld_groups
+from .world import (
+    CONFIG_DIM,
+    FINGER_OPEN,
+    World,
+    activate_magnet,
+    deactivate_magnet,
+    part_pose,
+    set_part_pose,
+    set_robot_configuration,
+)
+
+FrameCallback = Callable[[World], None]
+
+
+@dataclass(frozen=True)
+class ExecutionParams:
+    """Timing and tolerances of physics execution."""
+
+    grip_s: float = 0.25
+    fasten_position_m: float = 0.005
+    fasten_angle_deg: float = 3.0
+    drop_m: float = 0.05
+    check_every: int = 10
+    frame_every: int = 17
+    max_sim_s: float = 3600.0
+
+    def __post_init__(self):
+        for name in ("grip_s", "fasten_position_m", "fasten_angle_deg", "drop_m", "max_sim_s"):
+            value = getattr(self, name)
+            if not math.isfinite(value) or value <= 0:
+                raise InputError(f"ExecutionParams.{name} must be positive, got {value!r}")
+        for name in ("check_every", "frame_every"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise InputError(f"ExecutionParams.{name} must be a positive integer")
+
+
+@dataclass(frozen=True)
+class ExecutionRecord:
+    """What physics did: steps carried out, contacts, drops, final part poses, timings."""
+
+    steps_done: int
+    steps_total: int
+    robot_contacts: int
+    dropped: tuple[str, ...]
+    failure: str | None
+    world_T_parts: dict[str, Pose] = field(repr=False)
+    active_joints: tuple[tuple[str, str], ...]
+    sim_s: float
+    physics_steps: int
+    wall_s: float
+    contact_pairs: tuple[tuple[str, str], ...] = ()
+
+    @property
+    def realtime_factor(self) -> float:
+        return self.sim_s / self.wall_s if self.wall_s > 0 else math.inf
+
+    @property
+    def weld_groups(self) -> list[frozenset[str]]:
+        return weld_groups(self.world_T_parts, self.active_joints)
+
+
+class StepFailure(Exception):
+    """A schedule step that physics could not carry out (internal to this module)."""
+
+
+class _Runner:
+    def __init__(self, world: World, params: ExecutionParams, frame: FrameCallback | None):
+        self.w, self.m, self.d = world, world.model, world.data
+        self.p = params
+        self.frame = frame
+        self.steps = 0
+        self.contact_steps = 0
+        self.contact_names: set[tuple[str, str]] = set()
+        m = self.m
+        self.robot_of_geom = np.full(m.ngeom, -1)
+        for i, r in enumerate(world.robots):
+            self.robot_of_geom[np.asarray(r.geom_ids)] = i
+        self.part_of_geom = np.full(m.ngeom, -1)
+        for k, p in enumerate(world.parts):
+            self.part_of_geom[np.asarray(p.geom_ids)] = k
+        self.is_floor = np.zeros(m.ngeom, bool)
+        self.is_floor[np.asarray(world.floor_geom_ids, dtype=int)] = True
+        self.names = world.part_names
+        self.picked = np.zeros(len(world.parts), bool)
+        self.dropped: list[str] = []
+        self.ref_z = np.zeros(len(world.parts))
+        self.part_qadr = np.array([p.qpos_adr for p in world.parts], dtype=int)
+        self.joint_of_pair = {}
+        for k, (a, b) in enumerate(world.joint_pairs):
+            eq = int(world.joint_weld_ids[k])
+            self.joint_of_pair[frozenset((self.names[a], self.names[b]))] = eq
+        self.max_steps = int(params.max_sim_s / m.opt.timestep)
+
+    # -- stepping ---------------------------------------------------------------------------
+
+    def advance(self, duration: float, tracks: list[tuple[int, object]] = ()) -> None:
+        """Step for `duration` s; each (robot, path) in `tracks` commands path.sample(t)."""
+        m, d = self.m, self.d
+        dt = m.opt.timestep
+        n = max(1, math.ceil(duration / dt - 1e-9))
+        acts = [(self.w.robots[i].actuator_ids[:CONFIG_DIM], path) for i, path in tracks]
+        for k in range(n):
+            if self.steps >= self.max_steps:
+                raise StepFailure(f"physics time budget of {self.p.max_sim_s:g} s used up")
+            t = (k + 1) * dt
+            for ids, path in acts:
+                d.ctrl[ids] = path.sample(t)
+            mujoco.mj_step(m, d)
+            self.steps += 1
+            self._contacts()
+            if self.steps % self.p.check_every == 0:
+                self._check_drops()
+            if self.frame is not None and self.steps % self.p.frame_every == 0:
+                self.frame(self.w)
+
+    def _contacts(self) -> None:
+        d = self.d
+        if d.ncon == 0:
+            return
+        geoms = d.contact.geom[: d.ncon]
+        ra, rb = self.robot_of_geom[geoms[:, 0]], self.robot_of_geom[geoms[:, 1]]
+        hit = (ra >= 0) & (rb >= 0) & (ra != rb)
+        if np.any(hit):
+            self.contact_steps += 1
+            if len(self.contact_names) < 20:
+                for g1, g2 in geoms[hit]:
+                    self.contact_names.add((self.m.geom(int(g1)).name, self.m.geom(int(g2)).name))
+
+    def _held_parts(self) -> np.ndarray:
+        """Parts in a weld group that some gripper weld holds."""
+        w, d = self.w, self.d
+        held = np.zeros(len(w.parts), bool)
+        if w.magnet_ids.size:
+            held |= d.eq_active[w.magnet_ids].astype(bool).any(axis=0)
+        welds = [
+            (self.names[a], self.names[b])
+            for (a, b), eq in zip(w.joint_pairs, w.joint_weld_ids, strict=True)
+            if d.eq_active[eq]
+        ]
+        if welds and held.any():
+            index = {n: k for k, n in enumerate(self.names)}
+            for group in weld_groups(self.names, welds):
+                members = [index[n] for n in group]
+                if held[members].any():
+                    held[members] = True
+        return held
+
+    def _check_drops(self) -> None:
+        if not self.picked.any():
+            return
+        d = self.d
+        z = d.qpos[self.part_qadr + 2]
+        held = self._held_parts()
+        self.ref_z[held] = z[held]
+        on_floor = np.zeros(len(self.names), bool)
+        if d.ncon:
+            geoms = d.contact.geom[: d.ncon]
+            pa, pb = self.part_of_geom[geoms[:, 0]], self.part_of_geom[geoms[:, 1]]
+            fa, fb = self.is_floor[geoms[:, 0]], self.is_floor[geoms[:, 1]]
+            on_floor[pa[(pa >= 0) & fb]] = True
+            on_floor[pb[(pb >= 0) & fa]] = True
+        fell = self.picked & ~held & ((z < self.ref_z - self.p.drop_m) | on_floor)
+        for k in np.flatnonzero(fell):
+            if self.names[k] not in self.dropped:
+                self.dropped.append(self.names[k])
+
+    # -- steps ------------------------------------------------------------------------------
+
+    def _fingers(self, robot: int, opening: float) -> None:
+        self.d.ctrl[self.w.robots[robot].actuator_ids[CONFIG_DIM:]] = opening
+
+    def _index(self, part: str) -> int:
+        try:
+            return self.names.index(part)
+        except ValueError:
+            raise StepFailure(f"unknown part {part!r}; parts are {', '.join(self.names)}") from None
+
+    def _robot(self, robot: int) -> None:
+        if robot >= len(self.w.robots):
+            raise StepFailure(f"unknown robot {robot}; robots are 0..{len(self.w.robots) - 1}")
+
+    def grasp(self, robot: int, part: str) -> None:
+        self._robot(robot)
+        k = self._index(part)
+        activate_magnet(self.w, robot, part)
+        self.picked[k] = True
+        self.ref_z[k] = self.d.qpos[self.part_qadr[k] + 2]
+        self._fingers(robot, 0.0)
+
+    def release(self, robot: int, part: str) -> None:
+        self._robot(robot)
+        k = self._index(part)
+        eq = int(self.w.magnet_ids[robot, k])
+        if not self.d.eq_active[eq]:
+            raise StepFailure(f"robot {robot} does not hold {part!r}")
+        deactivate_magnet(self.w, robot, part)
+        self._fingers(robot, FINGER_OPEN)
+
+    def fasten(self, pairs) -> None:
+        failures = []
+        for a, b in pairs:
+            eq = self.joint_of_pair.get(frozenset((self._names(a), self._names(b))))
+            if eq is None:
+                raise StepFailure(f"parts {a!r} and {b!r} have no goal joint")
+            b1, b2 = int(self.m.eq_obj1id[eq]), int(self.m.eq_obj2id[eq])
+            world_T_1 = Pose(self.d.xpos[b1], self.d.xquat[b1])
+            world_T_2 = Pose(self.d.xpos[b2], self.d.xquat[b2])
+            relpose = Pose(self.m.eq_data[eq, 3:6], self.m.eq_data[eq, 6:10])
+            dp, da = (world_T_1.inverse() @ world_T_2).distance(relpose)
+            if dp <= self.p.fasten_position_m and math.degrees(da) <= self.p.fasten_angle_deg:
+                self.d.eq_active[eq] = 1
+            else:
+                failures.append(f"{a}-{b} {dp * 1000:.1f} mm {math.degrees(da):.2f} deg off")
+        if failures:
+            raise StepFailure("joints out of tolerance: " + "; ".join(failures))
+
+    def _names(self, part: str) -> str:
+        self._index(part)
+        return part
+
+    def run(self, step: Step) -> None:
+        if isinstance(step, Move):
+            self._robot(step.robot)
+            self.advance(step.path.duration + step.settle_s, [(step.robot, step.path)])
+        elif isinstance(step, Parallel):
+            for mv in step.moves:
+                self._robot(mv.robot)
+            span = max(mv.path.duration + mv.settle_s for mv in step.moves)
+            self.advance(span, [(mv.robot, mv.path) for mv in step.moves])
+        elif isinstance(step, Grasp):
+            self.grasp(step.robot, step.part)
+            self.advance(self.p.grip_s)
+        elif isinstance(step, Release):
+            self.release(step.robot, step.part)
+            self.advance(self.p.grip_s)
+        elif isinstance(step, Fasten):
+            mujoco.mj_kinematics(self.m, self.d)
+            self.fasten(step.pairs)
+            self.advance(self.p.grip_s)
+        elif isinstance(step, Handoff):
+            self.grasp(step.taker, step.taker_part)
+            self.advance(self.p.grip_s)
+            self.release(step.giver, step.giver_part)
+            self.advance(self.p.grip_s)
+        else:
+            raise StepFailure(f"unknown step type {type(step).__name__}")
+
+
+def reset_world(world: World, initial: np.ndarray) -> None:
+    """Parts at their initial poses at rest, robots at `initial` with fingers open, welds off."""
+    m, d = world.model, world.data
+    mujoco.mj_resetData(m, d)
+    if len(initial) != len(world.robots):
+        raise InputError(
+            f"the schedule starts {len(initial)} robots; the world has {len(world.robots)}"
+        )
+    for spec in world.part_specs:
+        set_part_pose(world, spec.name, spec.world_T_initial)
+    for i, q in enumerate(initial):
+        set_robot_configuration(world, i, q, FINGER_OPEN)
+    d.eq_active[:] = 0
+    mujoco.mj_forward(m, d)
+
+
+def _step_name(k: int, step: Step) -> str:
+    return f"step {k} ({step.name or type(step).__name__})"
+
+
+def execute_schedule(
+    world: World,
+    schedule: Schedule,
+    params: ExecutionParams | None = None,
+    frame: FrameCallback | None = None,
+) -> ExecutionRecord:
+    """Run the schedule in physics on `world` (its data is reset first) and say what happened."""
+    params = params or ExecutionParams()
+    if not isinstance(schedule, Schedule):
+        raise InputError(f"execute_schedule needs a Schedule, got {type(schedule).__name__}")
+    clock = time.perf_counter()
+    reset_world(world, schedule.initial)
+    runner = _Runner(world, params, frame)
+    done, failure = 0, None
+    for k, step in enumerate(schedule.steps):
+        try:
+            runner.run(step)
+        except StepFailure as exc:
+            failure = f"{_step_name(k, step)}: {exc}"
+            break
+        except mujoco.FatalError as exc:
+            failure = f"{_step_name(k, step)}: MuJoCo failed: {exc}"
+            break
+        done += 1
+    if failure is None:
+        try:
+            runner.advance(0.5)
+        except StepFailure as exc:
+            failure = f"final settle: {exc}"
+    mujoco.mj_kinematics(world.model, world.data)
+    active = tuple(
+        (world.part_names[int(a)], world.part_names[int(b)])
+        for (a, b), eq in zip(world.joint_pairs, world.joint_weld_ids, strict=True)
+        if world.data.eq_active[eq]
+    )
+    return ExecutionRecord(
+        steps_done=done,
+        steps_total=len(schedule.steps),
+        robot_contacts=runner.contact_steps,
+        dropped=tuple(runner.dropped),
+        failure=failure,
+        world_T_parts={name: part_pose(world, name) for name in world.part_names},
+        active_joints=active,
+        sim_s=runner.steps * world.model.opt.timestep,
+        physics_steps=runner.steps,
+        wall_s=time.perf_counter() - clock,
+        contact_pairs=tuple(sorted(runner.contact_names)),
+    )

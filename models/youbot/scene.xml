@@ -1,0 +1,27 @@
+<mujoco model="youbot scene">
+  <!--
+    One YouBot on a floor. The floor is contype 4 (floor / static) with conaffinity 2 (parts) so
+    that arm links and gripper (conaffinity 7) touch it while chassis and wheels (conaffinity 3)
+    never do; see the bit scheme at the top of youbot.xml.
+  -->
+  <include file="youbot.xml"/>
+
+  <statistic center="0.2 0 0.3" extent="1.2"/>
+
+  <visual>
+    <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
+    <global azimuth="140" elevation="-25"/>
+  </visual>
+
+  <asset>
+    <texture name="floor_grid" type="2d" builtin="checker" rgb1="0.82 0.82 0.8" rgb2="0.72 0.72 0.7"
+      width="300" height="300"/>
+    <material name="floor" texture="floor_grid" texuniform="true" texrepeat="4 4" reflectance="0.05"/>
+  </asset>
+
+  <worldbody>
+    <light name="sun" pos="0 0 3" dir="0 0 -1" directional="true" diffuse="0.5 0.5 0.5"/>
+    <geom name="floor" type="plane" size="0 0 0.05" material="floor" contype="4" conaffinity="2"/>
+    <camera name="overview" pos="1.6 -1.6 1.3" xyaxes="0.707 0.707 0 -0.33 0.33 0.885"/>
+  </worldbody>
+</mujoco>

@@ -1,0 +1,212 @@
+"""A grasp plan as data and as a JSON file: every variable's configuration and grasp, the
+links imposed and satisfied, and every hand-off chain Algorithm 2 planned."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scenarios.taskfile import dumps_task
+
+from planners.csp import Label, Variable
+from planners.domains import task_variables
+from scenarios.errors import PlanFileError
+from scenarios.task import Task
+
+PLAN_FORMAT = "assembly-cell-plan/1"
+
+
+def task_digest(task: Task) -> str:
+    return hashlib.sha256(dumps_task(task).encode()).hexdigest()
+
+
+@dataclass(frozen=True, eq=False)
+class Holding:
+    """A robot configuration (x, y, yaw, q1..q5) realising grasp `label`."""
+
+    label: Label
+    config: np.ndarray
+
+    def __post_init__(self):
+        q = np.array(self.config, dtype=float).reshape(-1)
+        if q.shape != (8,) or not np.all(np.isfinite(q)):
+            raise PlanFileError(f"a configuration needs 8 finite numbers, got {q.tolist()}")
+        q.setflags(write=False)
+        object.__setattr__(self, "config", q)
+
+    def to_json(self) -> dict:
+        return {"part": self.label.part, "grasp": self.label.grasp, "config": self.config.tolist()}
+
+    @staticmethod
+    def from_json(d) -> Holding:
+        return Holding(Label(str(d["part"]), int(d["grasp"])), d["config"])
+
+
+@dataclass(frozen=True)
+class HandoffStep:
+    """The giver passes the assembly to the taker at the hand-off location."""
+
+    giver: Holding
+    taker: Holding
+
+
+@dataclass(frozen=True)
+class LinkState:
+    """A sequential pair o -> o' (indices in task.sequence) and how the plan moves a_out."""
+
+    former: int
+    latter: int
+    assembly: str
+    imposed: bool
+    transfer: bool
+    handoffs: tuple[HandoffStep, ...] = ()
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The planner's output for one task: what `execute` needs and `plan --out` writes."""
+
+    task: str
+    digest: str
+    planner: str
+    seed: int
+    values: Mapping[Variable, Holding]
+    links: tuple[LinkState, ...]
+
+    @property
+    def regrasps(self) -> int:
+        return sum(not link.transfer for link in self.links)
+
+    @property
+    def handoffs(self) -> int:
+        return sum(len(link.handoffs) for link in self.links)
+
+    def to_json(self) -> dict:
+        return {
+            "format": PLAN_FORMAT,
+            "task": self.task,
+            "task_sha256": self.digest,
+            "planner": self.planner,
+            "seed": self.seed,
+            "regrasps": self.regrasps,
+            "handoffs": self.handoffs,
+            "variables": [
+                {"op": v.op, "assembly": v.assembly, **h.to_json()}
+                for v, h in sorted(self.values.items())
+            ],
+            "links": [
+                {
+                    "former": link.former,
+                    "latter": link.latter,
+                    "assembly": link.assembly,
+                    "imposed": link.imposed,
+                    "transfer": link.transfer,
+                    "handoffs": [
+                        {"giver": s.giver.to_json(), "taker": s.taker.to_json()}
+                        for s in link.handoffs
+                    ],
+                }
+                for link in self.links
+            ],
+        }
+
+
+def write_json_atomic(path: str | os.PathLike, payload) -> None:
+    """Write JSON whole or not at all: a temporary file in the same folder, then rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(payload, f, indent=1)
+            f.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def save_plan(plan: Plan, path: str | os.PathLike) -> None:
+    write_json_atomic(path, plan.to_json())
+
+
+def plan_from_json(data, task: Task, where: str = "<plan>") -> Plan:
+    """Parse a plan and check it is for `task`: every variable once, every link described."""
+    try:
+        if data.get("format") != PLAN_FORMAT:
+            raise PlanFileError(f"{where}: not a plan file (format {data.get('format')!r})")
+        if data["task"] != task.name or data["task_sha256"] != task_digest(task):
+            raise PlanFileError(
+                f"{where}: plan is for task {data['task']!r} "
+                f"(content {str(data['task_sha256'])[:12]}), not for {task.name!r} "
+                f"(content {task_digest(task)[:12]})"
+            )
+        values = {}
+        for d in data["variables"]:
+            v = Variable(int(d["op"]), str(d["assembly"]))
+            if v in values:
+                raise PlanFileError(f"{where}: variable {v} appears twice")
+            values[v] = Holding.from_json(d)
+        links = tuple(
+            LinkState(
+                int(d["former"]),
+                int(d["latter"]),
+                str(d["assembly"]),
+                bool(d["imposed"]),
+                bool(d["transfer"]),
+                tuple(
+                    HandoffStep(Holding.from_json(s["giver"]), Holding.from_json(s["taker"]))
+                    for s in d["handoffs"]
+                ),
+            )
+            for d in data["links"]
+        )
+        plan = Plan(
+            str(data["task"]),
+            str(data["task_sha256"]),
+            str(data["planner"]),
+            int(data["seed"]),
+            values,
+            links,
+        )
+    except PlanFileError:
+        raise
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise PlanFileError(f"{where}: malformed plan ({type(exc).__name__}: {exc})") from None
+    check_structure(plan, task, where)
+    return plan
+
+
+def load_plan(path: str | os.PathLike, task: Task) -> Plan:
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise PlanFileError(f"{path}: cannot read plan ({exc})") from None
+    return plan_from_json(data, task, str(path))
+
+
+def check_structure(plan: Plan, task: Task, where: str = "<plan>") -> None:
+    """Every variable of the task exactly once, grasps that exist, the task's links."""
+    expected = task_variables(task)
+    missing = [v for v in expected if v not in plan.values]
+    extra = [v for v in plan.values if v not in set(expected)]
+    if missing or extra:
+        raise PlanFileError(
+            f"{where}: plan does not fit task {task.name!r}: "
+            f"{len(missing)} variables missing, {len(extra)} unknown"
+        )
+    for v, h in plan.values.items():
+        parts = task.assembly_parts(v.assembly)
+        if h.label.part not in parts:
+            raise PlanFileError(f"{where}: {v} grasps {h.label.part!r}, not a part of it")
+        if not 0 <= h.label.grasp < len(task.grasps(h.label.part)):
+            raise PlanFileError(f"{where}: {v}: part {h.label.part!r} has no grasp {h.label.grasp}")
+    pairs = sorted((link.former, link.latter) for link in plan.links)
+    if pairs != sorted(task.links()):
+        raise PlanFileError(f"{where}: the plan's links are not the task's sequential pairs")

@@ -1,0 +1,155 @@
+"""Algorithm 2 of the paper: a regrasp planned as a chain of multi-robot hand-offs.
+
+All hand-offs happen with the assembly held at one hand-off pose, so every step draws from
+one hand-off domain Q (value indices with labels). For steps = 0, 1, ..., max_steps: hand-off
+i has variables giver_i and taker_i with a collision constraint c(giver_i, taker_i); for
+i > 0 the transfer constraint t(taker_{i-1}, giver_i) (same part, same grasp) says the taker
+of one hand-off is the giver of the next; D(giver_0) = Q_initial, D(taker_last) = Q_goal, the
+rest Q. The CSP is solved by the complete backtracking search of `planners.search`.
+
+Two grippers on the same grasp of the same part would occupy the same pose, so values with
+equal labels are taken to collide without asking the callback (`same_grasp_collides`); every
+other pair is the callback's to answer.
+"""
+
+from __future__ import annotations
+
+import enum
+import time
+from collections.abc import Callable, Collection, Sequence
+from dataclasses import dataclass
+
+from planners.csp import GraspCSP, GraspProblem, Label, Link, Variable
+from planners.search import Outcome, backtrack
+from scenarios.errors import InputError
+
+HandoffCollisionFn = Callable[[int, int], bool]
+"""collides(a, b): do a giver at hand-off value a and a taker at value b collide (symmetric)."""
+
+
+class RegraspOutcome(enum.Enum):
+    SOLVED = "solved"
+    NO_SOLUTION = "no_solution"  # none with up to max_steps intermediate hand-offs
+    TIMED_OUT = "timed_out"
+
+
+@dataclass(frozen=True)
+class Handoff:
+    """One hand-off: the giver at hand-off value `giver` passes to the taker at `taker`."""
+
+    giver: int
+    taker: int
+
+
+@dataclass(frozen=True)
+class RegraspPlan:
+    """Algorithm 2's answer: the chain of hand-offs (empty unless SOLVED) and its cost."""
+
+    outcome: RegraspOutcome
+    handoffs: tuple[Handoff, ...]
+    elapsed_s: float
+    collision_checks: int
+
+    @property
+    def solved(self) -> bool:
+        return self.outcome is RegraspOutcome.SOLVED
+
+    @property
+    def intermediate_steps(self) -> int:
+        return max(len(self.handoffs) - 1, 0)
+
+
+def plan_regrasp(
+    q_initial: Collection[int],
+    q_goal: Collection[int],
+    labels: Sequence[Label],
+    collides: HandoffCollisionFn,
+    *,
+    max_steps: int = 3,
+    time_limit: float | None = None,
+    same_grasp_collides: bool = True,
+) -> RegraspPlan:
+    """Algorithm 2 over the hand-off domain Q = range(len(labels)).
+
+    `q_initial`: values whose grasp is one the former operation used; `q_goal`: values with
+    the grasp the latter operation requires. Tries 0, 1, ..., `max_steps` intermediate
+    hand-offs and returns the first chain found.
+    """
+    start = time.monotonic()
+    deadline = None if time_limit is None else start + time_limit
+    n_q = len(labels)
+    q_initial, q_goal = sorted(set(q_initial)), sorted(set(q_goal))
+    for q in (*q_initial, *q_goal):
+        if not 0 <= q < n_q:
+            raise InputError(f"hand-off value {q} out of range 0..{n_q - 1}")
+    memo: dict[tuple[int, int], bool] = {}
+    checks = 0
+
+    def pair_collides(a: int, b: int) -> bool:
+        nonlocal checks
+        key = (a, b) if a <= b else (b, a)
+        hit = memo.get(key)
+        if hit is None:
+            if same_grasp_collides and labels[a] == labels[b]:
+                hit = True
+            else:
+                hit = bool(collides(key[0], key[1]))
+                checks += 1
+            memo[key] = hit
+        return hit
+
+    def done(outcome, handoffs=()):
+        return RegraspPlan(outcome, tuple(handoffs), time.monotonic() - start, checks)
+
+    if not q_initial or not q_goal:
+        return done(RegraspOutcome.NO_SOLUTION)
+    all_parts = frozenset(lab.part for lab in labels)
+    everything = list(range(n_q))
+    for steps in range(max_steps + 1):
+        variables, value_sets, links = [], [], []
+        for i in range(steps + 1):
+            giver, taker = Variable(i, "giver"), Variable(i, "taker")
+            variables += [giver, taker]
+            value_sets.append(q_initial if i == 0 else everything)
+            value_sets.append(q_goal if i == steps else everything)
+            if i > 0:
+                links.append(Link(giver, ((Variable(i - 1, "taker"), all_parts),)))
+        csp = GraspCSP(
+            tuple(variables), tuple(tuple(labels[q] for q in vs) for vs in value_sets), links
+        )
+        position = {v: vs for v, vs in zip(variables, value_sets, strict=True)}
+
+        def callback(va, i, vb, j, position=position):
+            return pair_collides(position[va][i], position[vb][j])
+
+        res = backtrack(GraspProblem(csp, callback), imposed=range(len(links)), deadline=deadline)
+        if res.outcome is Outcome.TIMED_OUT:
+            return done(RegraspOutcome.TIMED_OUT)
+        if res.solved:
+            a = res.assignment
+            chain = [
+                Handoff(value_sets[2 * i][a[2 * i]], value_sets[2 * i + 1][a[2 * i + 1]])
+                for i in range(steps + 1)
+            ]
+            return done(RegraspOutcome.SOLVED, chain)
+    return done(RegraspOutcome.NO_SOLUTION)
+
+
+def regrasp_endpoints(
+    csp: GraspCSP, assignment: Sequence[int], link: int
+) -> tuple[frozenset[Label], Label]:
+    """For a link an assignment does not satisfy: (grasps the former operation used, the
+    grasp the latter requires) — select Q_initial and Q_goal from the hand-off domain."""
+    pairs = csp.pairs[link]
+    initial = frozenset(csp.domains[p.source][assignment[p.source]] for p in pairs)
+    t = pairs[0].target
+    return initial, csp.domains[t][assignment[t]]
+
+
+def endpoint_values(
+    labels: Sequence[Label], initial: Collection[Label], goal: Label
+) -> tuple[list[int], list[int]]:
+    """Q_initial and Q_goal as value indices of a hand-off domain with these labels."""
+    q_initial = [q for q, lab in enumerate(labels) if lab in initial]
+    q_goal = [q for q, lab in enumerate(labels) if lab == goal]
+    return q_initial, q_goal

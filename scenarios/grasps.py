@@ -1,0 +1,196 @@
+"""Grasps of parts: explicit ones from the task, or generated on thin edges and pegs; stability.
+
+A grasp is the TCP pose in the part frame: z the approach (palm to fingertips), y the closing
+direction, the TCP midway between the fingertips. The YouBot's fingers open 0 to 23 mm, so only
+features at most 20 mm thick are grasped:
+
+- box plates (smallest full size <= 20 mm): along every edge of the broad face, every `spacing`
+  metres (keeping `EDGE_MARGIN` from the corners), approach in the plate's plane perpendicular
+  to the edge, closing across the thickness, the TCP `EDGE_INSET` inside the edge; both
+  180-degree-about-approach variants;
+- cylinders and capsules (pegs) of diameter <= 20 mm: end-on (approach along the axis into the
+  peg, TCP `EDGE_INSET` inside the end, closing across the axis, `END_ROLLS` rolls) and from the
+  side (approach perpendicular to the axis from 4 directions, stations along the axis every
+  `spacing`, both variants).
+
+A candidate is kept only if the gripper's palm clears every geom of the part and the finger
+region clears every geom but the grasped one (oriented bounding boxes), so the fingers never pass
+through the part's own pegs or plates.
+
+Stability (DESIGN section 3): the held assembly's weight torque about the TCP must stay within
+`GRIPPER_TORQUE_LIMIT` = 1.0 N m. Source: youbot.md gives joint 5 (the wrist roll) an effort
+limit of 1 N m, the weakest joint of the arm; in simulation the grip is a weld, so what fails
+first is the wrist actuator saturating. A weight torque about the TCP can load joint 5 fully
+(a horizontal approach with the load beside the fingers), so 1.0 N m is the conservative bound.
+For comparison, friction alone (two fingers at ~10 N, mu ~0.8, 10 mm lever) holds ~0.2 N m, so a
+real YouBot would be weaker still; the limit is a parameter of `grasp_is_stable`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from scenarios.errors import InputError
+from scenarios.geometry import GRAVITY, assembly_mass_com, box_hits_geoms
+from scenarios.poses import Pose
+from scenarios.task import Grasp, Part, Task
+
+MAX_GRASP_THICKNESS = 0.020
+EDGE_INSET = 0.015
+EDGE_MARGIN = 0.010
+DEFAULT_GRASP_SPACING = 0.03
+END_ROLLS = 4
+GRIPPER_TORQUE_LIMIT = 1.0
+
+FINGER_REACH = 0.023
+FINGER_REGION_HALF = np.array([0.010, 0.0215, FINGER_REACH])
+PALM_HALF = np.array([0.025, 0.047, 0.027])
+PALM_CENTRE = np.array([0.0, 0.0, -FINGER_REACH - 0.027 - 0.001])
+
+
+def _frame(approach, closing) -> np.ndarray:
+    """Rotation with columns x = y cross z, y = closing, z = approach."""
+    z = np.asarray(approach, dtype=float)
+    y = np.asarray(closing, dtype=float)
+    z = z / np.linalg.norm(z)
+    y = y - (y @ z) * z
+    y = y / np.linalg.norm(y)
+    return np.column_stack([np.cross(y, z), y, z])
+
+
+def _stations(length: float, spacing: float) -> np.ndarray:
+    """Offsets from the middle of a segment, `spacing` apart, EDGE_MARGIN from its ends."""
+    usable = length - 2 * EDGE_MARGIN
+    if usable < 0:
+        return np.zeros(0)
+    n = int(np.floor(usable / spacing + 1e-9)) + 1
+    return (np.arange(n) - (n - 1) / 2) * spacing
+
+
+def _box_edge_grasps(half: np.ndarray, spacing: float) -> list[np.ndarray]:
+    thin = int(np.argmin(half))
+    if 2 * half[thin] > MAX_GRASP_THICKNESS + 1e-12:
+        return []
+    e = np.eye(3)
+    out = []
+    for along in range(3):
+        if along == thin:
+            continue
+        normal = 3 - thin - along
+        for side in (1.0, -1.0):
+            for s in _stations(2 * half[along], spacing):
+                pos = s * e[along] + side * (half[normal] - EDGE_INSET) * e[normal]
+                for flip in (1.0, -1.0):
+                    rot = _frame(-side * e[normal], flip * e[thin])
+                    out.append(_homogeneous(rot, pos))
+    return out
+
+
+def _peg_grasps(radius: float, half_length: float, spacing: float) -> list[np.ndarray]:
+    if 2 * radius > MAX_GRASP_THICKNESS + 1e-12:
+        return []
+    e = np.eye(3)
+    out = []
+    for end in (1.0, -1.0):
+        pos = end * (half_length - EDGE_INSET) * e[2]
+        for k in range(2 * END_ROLLS):
+            angle = np.pi * k / END_ROLLS
+            closing = np.cos(angle) * e[0] + np.sin(angle) * e[1]
+            out.append(_homogeneous(_frame(-end * e[2], closing), pos))
+    for s in _stations(2 * half_length, spacing):
+        for k in range(4):
+            angle = np.pi / 2 * k
+            approach = np.array([np.cos(angle), np.sin(angle), 0.0])
+            for flip in (1.0, -1.0):
+                closing = flip * np.cross(e[2], approach)
+                out.append(_homogeneous(_frame(approach, closing), s * e[2]))
+    return out
+
+
+def _homogeneous(rot: np.ndarray, pos) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, :3] = rot
+    m[:3, 3] = pos
+    return m
+
+
+def _gripper_clear(part: Part, grasped: int, part_T_tcp: Pose) -> bool:
+    palm = part_T_tcp @ Pose(PALM_CENTRE)
+    placed = [(g.part_T_geom, g) for g in part.geoms]
+    others = [pg for k, pg in enumerate(placed) if k != grasped]
+    return not box_hits_geoms(palm, PALM_HALF, placed) and not box_hits_geoms(
+        part_T_tcp, FINGER_REGION_HALF, others
+    )
+
+
+def generate_grasps(part: Part, spacing: float = DEFAULT_GRASP_SPACING) -> tuple[Grasp, ...]:
+    """Grasps on the part's thin box edges and thin pegs, `spacing` metres apart."""
+    if not np.isfinite(spacing) or spacing <= 0:
+        raise InputError(f"grasp spacing must be a positive length, got {spacing!r}")
+    grasps = []
+    for k, geom in enumerate(part.geoms):
+        candidates: list[np.ndarray] = []
+        if geom.type == "box":
+            candidates = _box_edge_grasps(geom.size, spacing)
+        elif geom.type in ("cylinder", "capsule"):
+            half_length = geom.size[1] + (geom.size[0] if geom.type == "capsule" else 0.0)
+            candidates = _peg_grasps(geom.size[0], half_length, spacing)
+        for geom_T_tcp in candidates:
+            part_T_tcp = geom.part_T_geom @ Pose.from_matrix(geom_T_tcp)
+            if _gripper_clear(part, k, part_T_tcp):
+                grasps.append(Grasp(part_T_tcp))
+    return tuple(grasps)
+
+
+def part_grasps(part: Part) -> tuple[Grasp, ...]:
+    """The part's explicit grasps, or generated ones at its spacing (default 0.03 m)."""
+    if part.grasps:
+        return part.grasps
+    return generate_grasps(part, part.grasp_spacing or DEFAULT_GRASP_SPACING)
+
+
+def grasp_torque(
+    task: Task, assembly: str, part: str, grasp: Grasp, world_T_goal: Pose | None = None
+) -> float:
+    """Weight torque (N m) of the assembly about the TCP of a grasp on one of its parts.
+
+    With `world_T_goal` (the assembly's pose) only the horizontal lever counts; without it the
+    full distance, the worst case over orientations.
+    """
+    if part not in task.assembly_parts(assembly):
+        raise InputError(f"part {part!r} is not in assembly {assembly!r}")
+    mass, goal_com = assembly_mass_com(task, assembly)
+    goal_tcp = (task.goal[part] @ grasp.part_T_tcp).pos
+    lever = goal_com - goal_tcp
+    if world_T_goal is not None:
+        lever = (world_T_goal.rotation @ lever)[:2]
+    return float(mass * GRAVITY * np.linalg.norm(lever))
+
+
+def grasp_is_stable(
+    task: Task,
+    assembly: str,
+    part: str,
+    grasp: Grasp,
+    world_T_goal: Pose | None = None,
+    torque_limit: float = GRIPPER_TORQUE_LIMIT,
+) -> bool:
+    """Whether one robot can hold the assembly by this grasp: weight torque within the limit."""
+    return grasp_torque(task, assembly, part, grasp, world_T_goal) <= torque_limit
+
+
+
+
+def grasp_blocked(task: Task, operation, part: str, grasp: Grasp) -> bool:
+    """Whether the gripper (palm and finger region, as boxes) at this grasp would overlap
+    another part of the operation's output assembly: a cheap pre-filter, not the contact query."""
+    goal_T_tcp = task.goal[part] @ grasp.part_T_tcp
+    placed = [
+        (task.goal[other] @ g.part_T_geom, g)
+        for other in task.assembly_parts(operation.output)
+        if other != part
+        for g in task.part(other).geoms
+    ]
+    return box_hits_geoms(goal_T_tcp @ Pose(PALM_CENTRE), PALM_HALF, placed) or box_hits_geoms(
+        goal_T_tcp, FINGER_REGION_HALF, placed
+    )

@@ -1,0 +1,77 @@
+"""Grid-NxN (paper section 6.2, Fig. 9): an N x N grid of cells, each a 2 x 2 block of plates.
+
+Construction: cell (i, j) is a block of four square plates (150 mm, 1 mm gaps, pitch 0.151 m),
+so the finished grid is a flat 2N x 2N sheet. Cells are added in raster order (i fastest): the
+first operation joins the four plates of cell (0, 0) (4 robots); every later operation brings the
+structure so far plus the four plates of the next cell (5 robots). Parts 4N^2, assembly
+operations N^2, sequence 5N^2 operations, links 5N^2 - 1 (4N^2 initial-grasp links plus N^2 - 1
+structure links): Grid-2x2 16 parts / 20 operations / 19 links, Grid-3x3 36 / 45 / 44,
+Grid-4x4 64 / 80 / 79. Team 6.
+
+The sheet is held horizontal with pegs up at 0.16 m (the same world pose for every operation, the
+cells added at successive places). A cell's plates on the sheet's free border are held by their
+outer edges with side grasps; the block's inner-corner plate (0, 0), walled in by the two
+neighbour cells, has its peg turned toward the block centre, 0.19 m from the free border, where a
+robot reaches it from above (TCP 0.20 m); the other plates turn their pegs to their outer corners
+to leave it room.
+"""
+
+from __future__ import annotations
+
+import math
+
+from scenarios.errors import InputError
+from scenarios.layout import WORK_MARGIN, around, floor_slots, square_cell_for
+from scenarios.parts_library import load_part_kind
+from scenarios.poses import Pose, rpy_to_quat
+from scenarios.task import Operation, Task
+
+GAP = 0.001
+HEIGHT = 0.16
+MAX_SIZE = 10
+_YAW = {(0, 0): 0.0, (1, 0): -math.pi / 2, (0, 1): math.pi / 2, (1, 1): 0.0}
+
+
+def plate_name(i: int, j: int, u: int, v: int) -> str:
+    return f"plate_{i}_{j}_{u}{v}"
+
+
+def grid_task(n: int) -> Task:
+    if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_SIZE:
+        raise InputError(f"grids are 1x1 to {MAX_SIZE}x{MAX_SIZE}, got {n!r}")
+    plate = load_part_kind("square_plate")
+    pitch = 2 * float(plate.geoms[0].size[0]) + GAP
+    cells = [(i, j) for j in range(n) for i in range(n)]
+    goal = {}
+    for i, j in cells:
+        for u, v in ((0, 0), (1, 0), (0, 1), (1, 1)):
+            pos = ((2 * i + u) * pitch, (2 * j + v) * pitch, 0.0)
+            goal[plate_name(i, j, u, v)] = Pose(pos, rpy_to_quat(0.0, 0.0, _YAW[(u, v)]))
+
+    width = (2 * n - 1) * pitch
+    world_T_goal = Pose((-width / 2, -width / 2, HEIGHT))
+    work = around(0.0, 0.0, width / 2 + 0.1 + WORK_MARGIN, width / 2 + 0.1 + WORK_MARGIN)
+    handoff = Pose((0.0, work[1] - 1.0, 0.30))
+    keepout = [work, around(*handoff.pos[:2], 0.7, 0.7)]
+    cell = square_cell_for(len(goal), keepout)
+    slots = floor_slots(len(goal), cell, keepout)
+    parts = tuple(
+        plate.make(name, x, y, grasp_spacing=0.03) for name, (x, y) in zip(goal, slots, strict=True)
+    )
+
+    operations = []
+    previous: tuple[str, ...] = ()
+    for k, (i, j) in enumerate(cells):
+        output = "grid" if k == len(cells) - 1 else f"grid_{k + 1}"
+        new = tuple(plate_name(i, j, u, v) for u, v in ((0, 0), (1, 0), (0, 1), (1, 1)))
+        operations.append(Operation(f"cell_{i}_{j}", previous + new, output, world_T_goal))
+        previous = (output,)
+    return Task(
+        name=f"grid-{n}x{n}",
+        robots=6,
+        parts=parts,
+        goal=goal,
+        operations=tuple(operations),
+        handoff=handoff,
+        cell_size=cell,
+    )

@@ -1,0 +1,216 @@
+"""The `assembly-cell` command line: one entry point, a subcommand per job."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from scenarios.errors import CellError, InputError
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+def resolve_task(spec: str):
+    """A built-in task name (`chair`, `stairs-5`, ...) or the path of a task file."""
+    from scenarios.builtin import builtin_names, builtin_task
+    from scenarios.taskfile import load_task
+
+    if spec.endswith(".toml") or Path(spec).exists():
+        return load_task(spec)
+    if spec in builtin_names() or spec.split("-")[0] in ("stairs", "grid"):
+        return builtin_task(spec)
+    raise InputError(
+        f"unknown task {spec!r}: give a task file path or one of {', '.join(builtin_names())}"
+    )
+
+
+def cmd_tasks(args: argparse.Namespace) -> int:
+    from scenarios.builtin import builtin_names, builtin_task
+
+    for name in builtin_names():
+        task = builtin_task(name.replace("N", "3"))
+        ops = len(task.sequence)
+        print(f"{name:14s} {task.description}  (e.g. {task.name}: {ops} operations)")
+    return EXIT_OK
+
+
+def cmd_task_export(args: argparse.Namespace) -> int:
+    from scenarios.taskfile import dumps_task
+
+    sys.stdout.write(dumps_task(resolve_task(args.task)))
+    return EXIT_OK
+
+
+def _progress(quiet: bool):
+    if quiet:
+        return None
+    start = time.monotonic()
+
+    def report(regrasps: int, seconds: float) -> None:
+        print(
+            f"[{time.monotonic() - start:7.2f} s] plan with {regrasps} regrasps "
+            f"(found at {seconds:.2f} s of search)",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    return report
+
+
+def _say(args: argparse.Namespace, message: str) -> None:
+    if not args.quiet:
+        print(message, file=sys.stderr, flush=True)
+
+
+def _task_with_team(args: argparse.Namespace):
+    task = resolve_task(args.task)
+    if args.robots is not None:
+        task = dataclasses.replace(task, robots=args.robots)
+    return task
+
+
+def plan_from_args(args: argparse.Namespace):
+    """Domains, grasp plan and hand-offs for the command-line options; returns (task, result)."""
+    from cell.collision import CollisionChecker
+    from cell.world import World
+    from planners.domains import DomainCache, DomainParams
+    from planners.grasp_planning import plan_task
+
+    task = _task_with_team(args)
+    _say(args, f"task {task.name}: {len(task.sequence)} operations, team of {task.robots}")
+    checker = CollisionChecker(World(task))
+    cache = DomainCache(Path(args.cache_dir) if args.cache_dir else None)
+    result = plan_task(
+        task,
+        checker,
+        planner=args.planner,
+        seed=args.seed,
+        time_limit=args.time_limit,
+        patience=args.patience,
+        params=DomainParams(base_samples=args.base_samples),
+        cache=cache,
+        progress=_progress(args.quiet),
+    )
+    _say(
+        args,
+        f"{args.planner}: {result.plan.regrasps} regrasps, {result.plan.handoffs} hand-offs, "
+        f"{result.planning_s:.2f} s planning ({result.grasp_plan.stop.value}), "
+        f"domains {result.domains_s:.2f} s ({'cached' if cache.hits else 'built'})",
+    )
+    return task, result
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    from planners.plan import save_plan, write_json_atomic
+    from scripts.report import planning_report
+
+    start = time.monotonic()
+    task, result = plan_from_args(args)
+    save_plan(result.plan, args.out)
+    if args.report:
+        report = planning_report(task, result, robots=task.robots, total_s=time.monotonic() - start)
+        write_json_atomic(args.report, report)
+    return EXIT_OK
+
+
+def _nonnegative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not value >= 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number >= 0")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be at least 1")
+    return value
+
+
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0")
+    return value
+
+
+def _add_planning_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("task", help="simple-chair, chair, stairs-N, grid-NxN or a task file")
+    p.add_argument("--planner", choices=("naive", "anytime"), default="anytime")
+    p.add_argument("--seed", type=_seed, default=0, help="shuffles the domains (default 0)")
+    p.add_argument("--time-limit", type=_nonnegative_float, default=None, metavar="S")
+    p.add_argument(
+        "--patience",
+        type=_nonnegative_float,
+        default=15.0,
+        metavar="S",
+        help="anytime: stop after S seconds without improvement (default 15, as the paper)",
+    )
+    p.add_argument("--robots", type=_positive_int, default=None, metavar="K", help="team size")
+    p.add_argument(
+        "--base-samples",
+        type=_positive_int,
+        default=6,
+        metavar="N",
+        help="base placements sampled per grasp when building domains (default 6)",
+    )
+    p.add_argument("--cache-dir", default=None, help="domain cache folder")
+    p.add_argument("--report", default=None, metavar="R.json")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="assembly-cell",
+        description="Multi-robot grasp planning for sequential assembly on simulated YouBots.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("tasks", help="list built-in tasks")
+    p.set_defaults(func=cmd_tasks)
+
+    p = sub.add_parser("task", help="task files")
+    task_sub = p.add_subparsers(dest="task_command", required=True)
+    pe = task_sub.add_parser("export", help="print a task file on stdout")
+    pe.add_argument("task", help="built-in task name or task file")
+    pe.set_defaults(func=cmd_task_export)
+
+    p = sub.add_parser("plan", help="plan grasps (and hand-offs) and write the plan")
+    _add_planning_options(p)
+    p.add_argument("--out", required=True, metavar="PLAN.json")
+    p.set_defaults(func=cmd_plan)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    func: Callable[[argparse.Namespace], int] = args.func
+    try:
+        return func(args)
+    except InputError as exc:
+        print(f"assembly-cell: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except CellError as exc:
+        print(f"assembly-cell: failed: {exc}", file=sys.stderr)
+        return EXIT_FAILED
+    except KeyboardInterrupt:
+        print("assembly-cell: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,43 @@
+"""Shared fixtures: small composed worlds and a collision checker, built once per session."""
+
+import numpy as np
+import pytest
+
+from cell.collision import CollisionChecker
+from cell.world import World
+from scenarios.poses import Pose
+from scenarios.task import Geom, Part
+
+# The arm straight up (youbot.md "candle"), base at the origin.
+CANDLE = np.array([0.0, 0.0, 0.0, 2.9496, 1.1345, -2.5482, 1.7890, 2.9234])
+
+
+def plate_part(name: str = "plate", pos=(1.0, 0.0, 0.05)) -> Part:
+    """A 10 x 1 x 10 cm plate standing on its edge (thin along y), 0.2 kg."""
+    return Part(name, 0.2, (Geom("box", [0.05, 0.005, 0.05]),), Pose(pos), color=(0.2, 0.6, 0.9, 1))
+
+
+def block_part(name: str = "block", pos=(1.5, 0.0, 0.02)) -> Part:
+    """A 4 x 1.6 x 4 cm block, small enough to sit between open fingers, 0.05 kg."""
+    return Part(name, 0.05, (Geom("box", [0.02, 0.008, 0.02]),), Pose(pos))
+
+
+@pytest.fixture(scope="session")
+def parts() -> tuple[Part, ...]:
+    return (plate_part(), block_part())
+
+
+@pytest.fixture(scope="session")
+def world1(parts) -> World:
+    """One robot and two parts (tests that move things set what they need first)."""
+    return World(parts, robots=1)
+
+
+@pytest.fixture(scope="session")
+def checker(world1) -> CollisionChecker:
+    return CollisionChecker(world1)
+
+
+@pytest.fixture
+def candle() -> np.ndarray:
+    return CANDLE.copy()

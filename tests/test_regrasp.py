@@ -1,0 +1,113 @@
+"""Algorithm 2: hand-off chains that hold the right grasps and never collide."""
+
+import time
+
+import pytest
+
+from planners.csp import GraspProblem, Label
+from planners.problem import random_problem
+from planners.regrasp import (
+    RegraspOutcome,
+    endpoint_values,
+    plan_regrasp,
+    regrasp_endpoints,
+)
+from planners.search import backtrack
+
+# Hand-off domain: two configurations for each of grasps 0..3 of part "a".
+LABELS = [Label("a", g) for g in range(4) for _ in range(2)]
+
+
+def _grasp(q):
+    return LABELS[q].grasp
+
+
+def _check_chain(plan, q_initial, q_goal, collides):
+    assert plan.solved
+    chain = plan.handoffs
+    assert chain[0].giver in q_initial
+    assert chain[-1].taker in q_goal
+    for h in chain:
+        assert not collides(h.giver, h.taker)
+        assert LABELS[h.giver] != LABELS[h.taker]
+    for before, after in zip(chain, chain[1:], strict=False):
+        assert LABELS[before.taker] == LABELS[after.giver]
+
+
+def test_direct_handoff_when_one_exists():
+    q_initial, q_goal = endpoint_values(LABELS, {Label("a", 0)}, Label("a", 3))
+    assert (q_initial, q_goal) == ([0, 1], [6, 7])
+
+    def collides(a, b):
+        return {a, b} == {0, 6}
+
+    plan = plan_regrasp(q_initial, q_goal, LABELS, collides)
+    _check_chain(plan, q_initial, q_goal, collides)
+    assert plan.intermediate_steps == 0
+    assert len(plan.handoffs) == 1
+    assert plan.collision_checks >= 1
+
+
+def test_intermediate_handoff_when_the_direct_one_is_impossible():
+    """Grasps 0 and 3 are too close for two grippers; grasp 2 is compatible with both."""
+
+    def collides(a, b):
+        ga, gb = _grasp(a), _grasp(b)
+        return {ga, gb} == {0, 3} or 1 in (ga, gb)
+
+    q_initial, q_goal = [0, 1], [6, 7]
+    plan = plan_regrasp(q_initial, q_goal, LABELS, collides)
+    _check_chain(plan, q_initial, q_goal, collides)
+    assert plan.intermediate_steps == 1
+    assert _grasp(plan.handoffs[0].taker) == 2
+    assert _grasp(plan.handoffs[1].giver) == 2
+
+
+def test_identical_grasps_are_never_asked_of_the_callback():
+    asked = []
+
+    def collides(a, b):
+        asked.append((a, b))
+        assert LABELS[a] != LABELS[b]
+        return True
+
+    plan = plan_regrasp([0, 1], [0, 1], LABELS, collides, max_steps=1)
+    assert plan.outcome is RegraspOutcome.NO_SOLUTION
+    assert plan.handoffs == ()
+    assert len(asked) == plan.collision_checks == len(set(asked))
+
+
+def test_no_solution_within_max_steps():
+    plan = plan_regrasp([0], [7], LABELS, lambda a, b: True, max_steps=2)
+    assert plan.outcome is RegraspOutcome.NO_SOLUTION and not plan.solved
+
+
+def test_time_limit():
+    labels = [Label("a", g) for g in range(40) for _ in range(3)]
+
+    def slow(a, b):
+        time.sleep(0.01)
+        return True
+
+    t0 = time.monotonic()
+    plan = plan_regrasp([0, 1, 2], [117, 118, 119], labels, slow, max_steps=5, time_limit=0.2)
+    assert plan.outcome is RegraspOutcome.TIMED_OUT
+    assert time.monotonic() - t0 < 0.2 + 0.5
+
+
+def test_out_of_range_value_rejected():
+    from scenarios.errors import InputError
+
+    with pytest.raises(InputError, match="out of range"):
+        plan_regrasp([0], [99], LABELS, lambda a, b: False)
+
+
+def test_endpoints_of_an_unsatisfied_link():
+    ops = [(("p0",), "p0"), (("p1",), "p1"), (("p0", "p1"), "a")]
+    parts = {"p0": ("p0",), "p1": ("p1",), "a": ("p0", "p1")}
+    sp = random_problem(ops, parts.__getitem__, values=4, grasps=3, seed=3)
+    csp = sp.csp
+    a = backtrack(GraspProblem(csp, sp.collides)).assignment
+    initial, goal = regrasp_endpoints(csp, a, 0)
+    assert initial == {csp.domains[0][a[0]]}
+    assert goal == csp.domains[2][a[2]]

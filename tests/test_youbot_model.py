@@ -1,0 +1,201 @@
+"""The YouBot MJCF: compiles, keeps the naming contract, steps cleanly, holds poses, matches FK."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from cell import kinematics
+from models import YOUBOT_SCENE_XML, YOUBOT_XML
+
+JOINTS = [
+    "base_x",
+    "base_y",
+    "base_yaw",
+    "joint1",
+    "joint2",
+    "joint3",
+    "joint4",
+    "joint5",
+    "finger_left",
+    "finger_right",
+]
+BODIES = ["base_link", *[f"arm_link_{i}" for i in range(6)], "finger_left", "finger_right"]
+# youbot.md, URDF limits of joints 1..5
+URDF_RANGES = [(0.0, 5.8992), (0.0, 2.7053), (-5.1836, 0.0), (0.0, 3.5779), (0.0, 5.8469)]
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return mujoco.MjModel.from_xml_path(str(YOUBOT_SCENE_XML))
+
+
+def tcp_pose(model, data):
+    site = model.site("tcp").id
+    return data.site_xpos[site].copy(), data.site_xmat[site].reshape(3, 3).copy()
+
+
+def collides(model, geom_a: str, geom_b: str) -> bool:
+    a, b = model.geom(geom_a), model.geom(geom_b)
+    return bool((a.contype & b.conaffinity) or (b.contype & a.conaffinity))
+
+
+def test_robot_and_scene_compile():
+    robot = mujoco.MjModel.from_xml_path(str(YOUBOT_XML))
+    scene = mujoco.MjModel.from_xml_path(str(YOUBOT_SCENE_XML))
+    assert robot.nq == scene.nq == 10
+    assert scene.geom("floor").type == mujoco.mjtGeom.mjGEOM_PLANE
+    assert scene.camera("overview").id >= 0
+
+
+def test_naming_contract(scene):
+    assert [scene.joint(i).name for i in range(scene.njnt)] == JOINTS
+    assert [scene.actuator(i).name for i in range(scene.nu)] == JOINTS
+    assert scene.nu == 10
+    for i, name in enumerate(JOINTS):
+        assert scene.actuator(name).trnid[0] == scene.joint(name).id
+        assert scene.joint(name).qposadr[0] == i
+    for name in BODIES:
+        assert scene.body(name).id > 0
+    assert scene.site("tcp").bodyid[0] == scene.body("arm_link_5").id
+    np.testing.assert_allclose(scene.site("tcp").pos, [0, 0, 0.0875])
+    assert scene.key("home").id == 0
+
+
+def test_joint_ranges_are_urdf_limits(scene):
+    for i, (lower, upper) in enumerate(URDF_RANGES):
+        joint = scene.joint(f"joint{i + 1}")
+        assert joint.limited[0] == 1
+        np.testing.assert_array_equal(joint.range, [lower, upper])
+    np.testing.assert_array_equal(kinematics.URDF_LOWER, [r[0] for r in URDF_RANGES])
+    np.testing.assert_array_equal(kinematics.URDF_UPPER, [r[1] for r in URDF_RANGES])
+    for name in ("finger_left", "finger_right"):
+        np.testing.assert_array_equal(scene.joint(name).range, [0.0, 0.0115])
+    for name in ("base_x", "base_y", "base_yaw"):
+        assert scene.joint(name).limited[0] == 0
+
+
+def test_base_height_and_masses(scene):
+    data = mujoco.MjData(scene)
+    mujoco.mj_kinematics(scene, data)
+    # base_link 0.0815 above the floor: wheel centre 0.034 below it, wheel radius 0.0475
+    assert data.body("base_link").xpos[2] == pytest.approx(0.034 + 0.0475)
+    arm = ["arm_link_0", "arm_link_1", "arm_link_2", "arm_link_3", "arm_link_4"]
+    masses = [scene.body(name).mass[0] for name in arm]
+    np.testing.assert_allclose(masses, [0.961, 1.390, 1.318, 0.821, 0.769])
+    gripper = sum(scene.body(n).mass[0] for n in ("arm_link_5", "finger_left", "finger_right"))
+    assert gripper == pytest.approx(0.687)
+    assert scene.body("base_link").mass[0] == pytest.approx(22.0)
+    assert all(scene.body_gravcomp[scene.body(name).id] == 1 for name in BODIES[1:])
+
+
+def test_collision_bits(scene):
+    for wheel in ("wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr", "chassis"):
+        assert not collides(scene, wheel, "floor")
+        assert collides(scene, wheel, "arm_link_3_collision")
+    for link in ("arm_link_2_collision", "palm_collision", "finger_left_collision"):
+        assert collides(scene, link, "floor")
+    visual = scene.geom("arm_link_2_visual")
+    assert visual.contype[0] == 0 and visual.conaffinity[0] == 0 and visual.group[0] == 2
+    assert scene.geom("arm_link_2_collision").group[0] == 3
+
+
+def test_home_keyframe_is_folded_collision_free_and_open(scene):
+    data = mujoco.MjData(scene)
+    mujoco.mj_resetDataKeyframe(scene, data, scene.key("home").id)
+    mujoco.mj_forward(scene, data)
+    assert data.ncon == 0
+    q_arm = data.qpos[3:8]
+    np.testing.assert_array_equal(q_arm, kinematics.HOME)
+    assert kinematics.in_hardware_limits(q_arm)
+    np.testing.assert_array_equal(data.qpos[8:], [0.0115, 0.0115])
+    np.testing.assert_array_equal(scene.key("home").ctrl, scene.key("home").qpos)
+    # compact: the TCP stays above the chassis footprint and below 0.35 m
+    pos, _ = tcp_pose(scene, data)
+    assert abs(pos[0]) < 0.285 and abs(pos[1]) < 0.18 and pos[2] < 0.35
+
+
+def test_gripper_on_floor_makes_contact(scene):
+    """Arm links touch the floor, the wheels resting on it do not."""
+    data = mujoco.MjData(scene)
+    q = np.array([0.0, 0.0, 0.0, kinematics.Q1_ZERO, 2.3, -1.0, 1.5, 2.9, 0.0, 0.0])
+    data.qpos[:] = q
+    mujoco.mj_forward(scene, data)
+    floor = scene.geom("floor").id
+    pairs = {frozenset((int(c.geom1), int(c.geom2))) for c in data.contact[: data.ncon]}
+    touching = {scene.geom(g).name for pair in pairs if floor in pair for g in pair} - {"floor"}
+    assert touching, "the gripper pushed into the floor must make a contact"
+    assert not touching & {"wheel_fl", "wheel_fr", "wheel_rl", "wheel_rr", "chassis"}
+
+
+def test_steps_under_random_controls_without_warnings(scene):
+    data = mujoco.MjData(scene)
+    rng = np.random.default_rng(7)
+    lower = scene.actuator_ctrlrange[:, 0].copy()
+    upper = scene.actuator_ctrlrange[:, 1].copy()
+    lower[:3], upper[:3] = [-0.5, -0.5, -np.pi], [0.5, 0.5, np.pi]
+    for step in range(2000):
+        if step % 50 == 0:
+            data.ctrl[:] = rng.uniform(lower, upper)
+        mujoco.mj_step(scene, data)
+    assert [w.number for w in data.warning] == [0] * len(data.warning)
+    assert np.all(np.isfinite(data.qpos))
+
+
+def test_holds_home_for_two_seconds(scene):
+    data = mujoco.MjData(scene)
+    mujoco.mj_resetDataKeyframe(scene, data, scene.key("home").id)
+    mujoco.mj_forward(scene, data)
+    start, _ = tcp_pose(scene, data)
+    steps = int(round(2.0 / scene.opt.timestep))
+    drift = 0.0
+    for _ in range(steps):
+        mujoco.mj_step(scene, data)
+        drift = max(drift, float(np.linalg.norm(data.site_xpos[scene.site("tcp").id] - start)))
+    assert drift < 1e-3
+
+
+def test_holds_commanded_configurations(scene):
+    """Collision-free in-limit targets, started 0.05 rad off: settled within 1 mm at the TCP."""
+    data = mujoco.MjData(scene)
+    rng = np.random.default_rng(11)
+    held = 0
+    while held < 4:
+        q_arm = rng.uniform(kinematics.HARDWARE_LOWER, kinematics.HARDWARE_UPPER)
+        target = np.concatenate([rng.uniform(-1, 1, 2), rng.uniform(-np.pi, np.pi, 1), q_arm])
+        target = np.concatenate([target, [0.005, 0.005]])
+        data.qpos[:] = target
+        mujoco.mj_forward(scene, data)
+        if data.ncon:
+            continue
+        goal, _ = tcp_pose(scene, data)
+        mujoco.mj_resetData(scene, data)
+        data.qpos[:] = target + np.concatenate([[0.02, -0.02, 0.03], np.full(5, 0.05), [0, 0]])
+        data.ctrl[:] = target
+        for _ in range(1500):
+            mujoco.mj_step(scene, data)
+        reached, _ = tcp_pose(scene, data)
+        assert np.linalg.norm(reached - goal) < 1e-3
+        held += 1
+
+
+def test_site_matches_forward_kinematics(scene):
+    data = mujoco.MjData(scene)
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        q = np.concatenate(
+            [
+                rng.uniform(-3, 3, 2),
+                rng.uniform(-4, 4, 1),
+                rng.uniform(kinematics.URDF_LOWER, kinematics.URDF_UPPER),
+            ]
+        )
+        data.qpos[:8] = q
+        mujoco.mj_kinematics(scene, data)
+        pos, rot = tcp_pose(scene, data)
+        world_T_tcp = kinematics.world_T_tcp_matrix(q)
+        np.testing.assert_allclose(world_T_tcp[:3, 3], pos, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(world_T_tcp[:3, :3], rot, rtol=0, atol=1e-9)
+        arm_base = data.body("arm_link_0")
+        np.testing.assert_allclose(
+            kinematics.world_T_arm_base_matrix(q[:3])[:3, 3], arm_base.xpos, atol=1e-12
+        )
