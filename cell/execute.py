@@ -51,6 +51,7 @@ class ExecutionParams:
     check_every: int = 10
     frame_every: int = 17
     max_sim_s: float = 3600.0
+    feedforward: bool = True
 
     def __post_init__(self):
         for name in ("grip_s", "fasten_position_m", "fasten_angle_deg", "drop_m", "max_sim_s"):
@@ -78,6 +79,7 @@ class ExecutionRecord:
     physics_steps: int
     wall_s: float
     contact_pairs: tuple[tuple[str, str], ...] = ()
+    contacts_by_step: dict[int, int] = field(default_factory=dict)
 
     @property
     def realtime_factor(self) -> float:
@@ -86,6 +88,16 @@ class ExecutionRecord:
     @property
     def weld_groups(self) -> list[frozenset[str]]:
         return weld_groups(self.world_T_parts, self.active_joints)
+
+
+def _leads(m: mujoco.MjModel, robot) -> list[tuple[float, np.ndarray]]:
+    """Per-joint command lead b / kp (joint damping over position gain): a position servo
+    tracking a ramp lags by exactly that time, so commanding the path that far ahead makes the
+    joint follow the path itself rather than cut its corners."""
+    ids = np.asarray(robot.actuator_ids[:CONFIG_DIM])
+    dofs = np.asarray(robot.dof_adr[:CONFIG_DIM])
+    lead = np.round(m.dof_damping[dofs] / m.actuator_gainprm[ids, 0], 4)
+    return [(float(v), np.flatnonzero(lead == v)) for v in np.unique(lead)]
 
 
 class StepFailure(Exception):
@@ -100,6 +112,8 @@ class _Runner:
         self.steps = 0
         self.contact_steps = 0
         self.contact_names: set[tuple[str, str]] = set()
+        self.contact_steps_by_step: dict[int, int] = {}
+        self.current = -1
         m = self.m
         self.robot_of_geom = np.full(m.ngeom, -1)
         for i, r in enumerate(world.robots):
@@ -119,6 +133,7 @@ class _Runner:
             eq = int(world.joint_weld_ids[k])
             self.joint_of_pair[frozenset((self.names[a], self.names[b]))] = eq
         self.max_steps = int(params.max_sim_s / m.opt.timestep)
+        self.leads = _leads(m, world.robots[0]) if params.feedforward else [(0.0, slice(None))]
 
     # -- stepping ---------------------------------------------------------------------------
 
@@ -133,7 +148,8 @@ class _Runner:
                 raise StepFailure(f"physics time budget of {self.p.max_sim_s:g} s used up")
             t = (k + 1) * dt
             for ids, path in acts:
-                d.ctrl[ids] = path.sample(t)
+                for lead, joints in self.leads:
+                    d.ctrl[ids[joints]] = path.sample(t + lead)[joints]
             mujoco.mj_step(m, d)
             self.steps += 1
             self._contacts()
@@ -151,6 +167,8 @@ class _Runner:
         hit = (ra >= 0) & (rb >= 0) & (ra != rb)
         if np.any(hit):
             self.contact_steps += 1
+            by = self.contact_steps_by_step
+            by[self.current] = by.get(self.current, 0) + 1
             if len(self.contact_names) < 20:
                 for g1, g2 in geoms[hit]:
                     self.contact_names.add((self.m.geom(int(g1)).name, self.m.geom(int(g2)).name))
@@ -208,10 +226,13 @@ class _Runner:
         if robot >= len(self.w.robots):
             raise StepFailure(f"unknown robot {robot}; robots are 0..{len(self.w.robots) - 1}")
 
-    def grasp(self, robot: int, part: str) -> None:
+    def grasp(self, robot: int, part: str, gripper_T_part: Pose | None = None) -> None:
         self._robot(robot)
         k = self._index(part)
-        activate_magnet(self.w, robot, part)
+        eq = activate_magnet(self.w, robot, part)
+        if gripper_T_part is not None:
+            self.m.eq_data[eq, 3:6] = gripper_T_part.pos
+            self.m.eq_data[eq, 6:10] = gripper_T_part.quat
         self.picked[k] = True
         self.ref_z[k] = self.d.qpos[self.part_qadr[k] + 2]
         self._fingers(robot, 0.0)
@@ -267,7 +288,7 @@ class _Runner:
             self.fasten(step.pairs)
             self.advance(self.p.grip_s)
         elif isinstance(step, Handoff):
-            self.grasp(step.taker, step.taker_part)
+            self.grasp(step.taker, step.taker_part, step.gripper_T_part)
             self.advance(self.p.grip_s)
             self.release(step.giver, step.giver_part)
             self.advance(self.p.grip_s)
@@ -310,6 +331,7 @@ def execute_schedule(
     runner = _Runner(world, params, frame)
     done, failure = 0, None
     for k, step in enumerate(schedule.steps):
+        runner.current = k
         try:
             runner.run(step)
         except StepFailure as exc:
@@ -342,4 +364,5 @@ def execute_schedule(
         physics_steps=runner.steps,
         wall_s=time.perf_counter() - clock,
         contact_pairs=tuple(sorted(runner.contact_names)),
+        contacts_by_step=dict(runner.contact_steps_by_step),
     )

@@ -14,6 +14,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from scenarios.errors import InputError
+from scenarios.poses import Pose
 
 CONFIG_DIM = 8
 
@@ -136,13 +137,19 @@ class Fasten:
 
 @dataclass(frozen=True)
 class Handoff:
-    """The taker grasps `taker_part` (weld on, fingers close), then the giver releases."""
+    """The taker grasps `taker_part` (weld on, fingers close), then the giver releases.
+
+    `gripper_T_part` (the part in the taker's arm_link_5 frame), when given, is the weld's
+    relative pose instead of the current one: the assembly settles into the taker's planned grasp
+    rather than keeping whatever millimetres the giver's arm yielded while the taker closed in.
+    """
 
     giver: int
     giver_part: str
     taker: int
     taker_part: str
     name: str = ""
+    gripper_T_part: Pose | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "giver", _check_robot(self.giver, "Handoff.giver"))

@@ -88,8 +88,7 @@ class _Pool:
     def take(self, config: np.ndarray, why: str) -> int:
         if not self.free:
             raise InfeasibleError(
-                f"no free robot for {why}: all {len(self.parking)} robots are busy; "
-                "raise --robots"
+                f"no free robot for {why}: all {len(self.parking)} robots are busy; raise --robots"
             )
         dist = [float(np.hypot(*(self.parking[r, :2] - config[:2]))) for r in self.free]
         robot = self.free.pop(int(np.argmin(dist)))
@@ -101,9 +100,7 @@ class _Pool:
         self.free.sort()
 
 
-def _keeper(
-    task: Task, plan: Plan, k: int, members: list[Member], link: LinkState | None
-) -> int:
+def _keeper(task: Task, plan: Plan, k: int, members: list[Member], link: LinkState | None) -> int:
     op = task.sequence[k]
     if link is None:
         sizes = [len(task.assembly_parts(m.variable.assembly)) for m in members]

@@ -16,21 +16,22 @@ import json
 import os
 import tempfile
 import time
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Protocol
 
 import numpy as np
-from scenarios.taskfile import dumps_task
 
 from cell.kinematics import grasp_configurations
 from planners.csp import Label, Variable
+from scenarios.geometry import assembly_mass_com, part_lowest_z
 from scenarios.grasps import grasp_is_stable
-from scenarios.poses import Pose
+from scenarios.poses import Pose, axis_angle_quat
 from scenarios.task import Task
+from scenarios.taskfile import dumps_task
 
-DOMAIN_FORMAT = 1
+DOMAIN_FORMAT = 2
 """Bumped whenever the sampling or the filters change, so stale cache entries are ignored."""
 
 
@@ -116,7 +117,8 @@ def holding_configurations(
     for part in task.assembly_parts(assembly):
         for gi, grasp in enumerate(task.grasps(part)):
             stats["grasps"] += 1
-            if not grasp_is_stable(task, assembly, part, grasp):
+            world_T_goal = world_T_parts[part] @ task.goal[part].inverse()
+            if not grasp_is_stable(task, assembly, part, grasp, world_T_goal):
                 stats["unstable_grasps"] += 1
                 continue
             world_T_tcp = world_T_parts[part] @ grasp.part_T_tcp
@@ -147,14 +149,63 @@ def operation_part_poses(task: Task, op_index: int) -> dict[str, Pose]:
     return {p: task.world_T_part(op, p) for p in task.assembly_parts(op.output)}
 
 
-def handoff_part_poses(task: Task, assembly: str) -> dict[str, Pose]:
-    """World poses of the assembly's parts when its centre of mass is at the hand-off pose."""
-    parts = task.assembly_parts(assembly)
-    masses = np.array([task.part(p).mass for p in parts])
-    centres = np.array([task.goal[p].pos for p in parts])
-    com = (masses[:, None] * centres).sum(axis=0) / masses.sum()
-    world_T_goal = task.handoff @ Pose(-com)
-    return {p: world_T_goal @ task.goal[p] for p in parts}
+def handoff_part_poses(task: Task, assembly: str, world_T_goal: Pose) -> dict[str, Pose]:
+    """World poses of the assembly's parts when its goal frame is at `world_T_goal`."""
+    return {p: world_T_goal @ task.goal[p] for p in task.assembly_parts(assembly)}
+
+
+def _turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest rotation (quaternion) taking unit vector a onto unit vector b."""
+    axis = np.cross(a, b)
+    s, c = np.linalg.norm(axis), float(np.dot(a, b))
+    if s < 1e-12:
+        if c > 0:
+            return np.array([1.0, 0.0, 0.0, 0.0])
+        perp = np.cross(a, [1.0, 0.0, 0.0])
+        if np.linalg.norm(perp) < 1e-6:
+            perp = np.cross(a, [0.0, 1.0, 0.0])
+        return axis_angle_quat(perp, np.pi)
+    return axis_angle_quat(axis, float(np.arctan2(s, c)))
+
+
+def handoff_frames(
+    task: Task, former: int, latter: int, assembly: str, grasps: Iterable[Label] = ()
+) -> list[Pose]:
+    """Where Algorithm 2 may hold `assembly` (its goal-frame pose), best guesses first.
+
+    First the paper's single location: the assembly's centre of mass at the task's hand-off
+    position, oriented by the hand-off quaternion. Then, only tried when that fails: the
+    orientations the assembly has at the former and at the latter operation, and for each
+    grasp in `grasps` (the giver's and the taker's) the orientations that turn its approach
+    horizontal, where the arm reaches best, towards the four sides. All at the hand-off
+    position, kept only where the assembly stays clear of the floor.
+    """
+    _, com = assembly_mass_com(task, assembly)
+    site = task.handoff.pos
+    orientations = [
+        task.handoff.quat,
+        task.sequence[former].world_T_goal.quat,
+        task.sequence[latter].world_T_goal.quat,
+    ]
+    for label in grasps:
+        goal_T_tcp = task.goal[label.part] @ task.grasps(label.part)[label.grasp].part_T_tcp
+        approach = goal_T_tcp.rotation[:, 2]
+        for side in ((1, 0, 0), (0, 1, 0), (-1, 0, 0), (0, -1, 0)):
+            orientations.append(_turn(approach, np.array(side, dtype=float)))
+    frames: list[Pose] = []
+    for quat in orientations:
+        rotated = Pose((0, 0, 0), quat)
+        frame = Pose(site - rotated.apply(com), quat)
+        lowest = min(
+            part_lowest_z(task.part(p), frame @ task.goal[p]) for p in task.assembly_parts(assembly)
+        )
+        if lowest >= HANDOFF_FLOOR_CLEARANCE and frame not in frames:
+            frames.append(frame)
+    return frames
+
+
+HANDOFF_FLOOR_CLEARANCE = 0.03
+"""An assembly held for a hand-off keeps this much room (m) under its lowest point."""
 
 
 def _variable_rng(params: DomainParams, *key) -> np.random.Generator:
@@ -180,11 +231,16 @@ def task_variables(task: Task) -> list[Variable]:
 
 
 def handoff_domain(
-    task: Task, assembly: str, checker: DomainChecker, params: DomainParams = DEFAULT_PARAMS
+    task: Task,
+    assembly: str,
+    world_T_goal: Pose,
+    checker: DomainChecker,
+    params: DomainParams = DEFAULT_PARAMS,
 ) -> Domain:
-    """Configurations holding `assembly` at the task's hand-off location (Algorithm 2's Q)."""
-    rng = _variable_rng(params, "handoff", assembly)
-    poses = handoff_part_poses(task, assembly)
+    """Configurations holding `assembly` with its goal frame at `world_T_goal` (Q of
+    Algorithm 2)."""
+    rng = _variable_rng(params, "handoff", assembly, world_T_goal.pos.tolist())
+    poses = handoff_part_poses(task, assembly, world_T_goal)
     return holding_configurations(task, assembly, poses, checker, params, rng)
 
 
@@ -286,16 +342,18 @@ class DomainCache:
         self,
         task: Task,
         assembly: str,
+        world_T_goal: Pose,
         checker: DomainChecker,
         params: DomainParams = DEFAULT_PARAMS,
     ) -> Domain:
-        path = self.directory / f"{task.name}-{cache_key(task, params, 'handoff:' + assembly)}.npz"
+        where = f"handoff:{assembly}:{world_T_goal.pos.tolist()}:{world_T_goal.quat.tolist()}"
+        path = self.directory / f"{task.name}-{cache_key(task, params, where)}.npz"
         cached = _load(path)
         if cached is not None and set(cached) == {assembly}:
             self.hits += 1
             return cached[assembly]
         t0 = time.perf_counter()
-        built = handoff_domain(task, assembly, checker, params)
+        built = handoff_domain(task, assembly, world_T_goal, checker, params)
         self.build_s += time.perf_counter() - t0
         self.builds += 1
         _save(path, {assembly: built})

@@ -7,6 +7,7 @@ hand-off CSP draws its values from a domain at the task's hand-off location.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -14,7 +15,14 @@ from dataclasses import dataclass
 from cell.kinematics import world_T_tcp
 from planners.anytime import anytime
 from planners.csp import GraspCSP, GraspPlan, GraspProblem, Variable
-from planners.domains import DEFAULT_PARAMS, Domain, DomainCache, DomainParams, shuffled
+from planners.domains import (
+    DEFAULT_PARAMS,
+    Domain,
+    DomainCache,
+    DomainParams,
+    handoff_frames,
+    shuffled,
+)
 from planners.naive import naive
 from planners.plan import HandoffStep, Holding, LinkState, Plan, task_digest
 from planners.regrasp import RegraspPlan, endpoint_values, plan_regrasp, regrasp_endpoints
@@ -93,24 +101,15 @@ def plan_task(
         latter, assembly = link.target.op, link.target.assembly
         transfer = lid in grasp_plan.transfers
         steps: tuple[HandoffStep, ...] = ()
+        frame = None
         if not transfer:
-            rp, steps = _plan_handoff(
-                task,
-                checker,
-                csp,
-                assignment,
-                lid,
-                assembly,
-                params,
-                cache,
-                seed,
-                max_handoff_steps,
+            rp, steps, frame = _plan_handoff(
+                task, checker, csp, assignment, lid, params, cache, seed, max_handoff_steps
             )
             regrasps.append(rp)
             checks += rp.collision_checks
-        links.append(
-            LinkState(former, latter, assembly, lid in grasp_plan.imposed, transfer, steps)
-        )
+        imposed = lid in grasp_plan.imposed
+        links.append(LinkState(former, latter, assembly, imposed, transfer, steps, frame))
     regrasp_s = time.perf_counter() - t1
 
     values = {
@@ -130,43 +129,68 @@ def plan_task(
     )
 
 
-def _plan_handoff(task, checker, csp, assignment, lid, assembly, params, cache, seed, max_steps):
-    handoff = shuffled({None: cache.handoff(task, assembly, checker, params)}, seed)[None]
+def _plan_handoff(task, checker, csp, assignment, lid, params, cache, seed, max_steps):
+    """Algorithm 2 at the first hand-off frame where it succeeds (see handoff_frames)."""
+    link = csp.links[lid]
+    former, latter, assembly = link.sources[0][0].op, link.target.op, link.target.assembly
     initial, goal = regrasp_endpoints(csp, assignment, lid)
-    q_initial, q_goal = endpoint_values(handoff.labels, initial, goal)
+    tried = []
+    checks = 0
+    for frame in handoff_frames(task, former, latter, assembly, [*sorted(initial), goal]):
+        domain = cache.handoff(task, assembly, frame, checker, params)
+        handoff = shuffled({None: domain}, seed)[None]
+        q_initial, q_goal = endpoint_values(handoff.labels, initial, goal)
 
-    def collides(a: int, b: int) -> bool:
-        return checker.robots_collide(handoff.configs[a], handoff.configs[b])
+        def collides(a: int, b: int, handoff=handoff) -> bool:
+            return checker.robots_collide(handoff.configs[a], handoff.configs[b])
 
-    rp = plan_regrasp(q_initial, q_goal, handoff.labels, collides, max_steps=max_steps)
-    if not rp.solved:
-        raise InfeasibleError(
-            f"no hand-off chain (up to {max_steps} intermediate hand-offs) regrasps {assembly!r} "
-            f"from {sorted(initial)} to {goal} at the hand-off pose: {len(q_initial)} giver and "
-            f"{len(q_goal)} taker configurations of {len(handoff)}; move the hand-off location "
-            "or raise --base-samples"
-        )
-    steps = tuple(
-        HandoffStep(
-            Holding(handoff.labels[h.giver], handoff.configs[h.giver]),
-            Holding(handoff.labels[h.taker], handoff.configs[h.taker]),
-        )
-        for h in rp.handoffs
+        rp = plan_regrasp(q_initial, q_goal, handoff.labels, collides, max_steps=max_steps)
+        checks += rp.collision_checks
+        if rp.solved:
+            steps = tuple(
+                HandoffStep(
+                    Holding(handoff.labels[h.giver], handoff.configs[h.giver]),
+                    Holding(handoff.labels[h.taker], handoff.configs[h.taker]),
+                )
+                for h in rp.handoffs
+            )
+            return dataclasses.replace(rp, collision_checks=checks), steps, frame
+        tried.append(f"{len(q_initial)} givers/{len(q_goal)} takers of {len(handoff)}")
+    raise InfeasibleError(
+        f"no hand-off chain (up to {max_steps} intermediate hand-offs) regrasps {assembly!r} "
+        f"from {sorted(initial)} to {goal} at any of {len(tried)} hand-off frames "
+        f"({'; '.join(tried)}); move the hand-off location or raise --base-samples"
     )
-    return rp, steps
 
 
-def verify_plan(plan: Plan, task: Task, checker, tolerance_m: float = 1e-3) -> list[str]:
+def verify_plan(
+    plan: Plan, task: Task, checker, tolerance_m: float = 1e-3, tolerance_rad: float = 1e-3
+) -> list[str]:
     """Fresh checks of a plan: every configuration reaches its grasp and no two robots of an
     operation or a hand-off collide. Returns the problems found ([] for a valid plan)."""
     problems = []
+
+    def check_reach(what: str, world_T_part, h: Holding) -> None:
+        want = world_T_part(h.label.part) @ task.grasps(h.label.part)[h.label.grasp].part_T_tcp
+        dp, da = world_T_tcp(h.config).distance(want)
+        if dp > tolerance_m or da > tolerance_rad:
+            problems.append(f"{what}: TCP is {dp * 1000:.1f} mm from grasp {h.label}")
+
     for v, h in plan.values.items():
         op = task.sequence[v.op]
-        grasp = task.grasps(h.label.part)[h.label.grasp]
-        want = task.world_T_part(op, h.label.part) @ grasp.part_T_tcp
-        dp, _ = world_T_tcp(h.config).distance(want)
-        if dp > tolerance_m:
-            problems.append(f"{v}: TCP is {dp * 1000:.1f} mm from grasp {h.label}")
+        check_reach(str(v), lambda p, op=op: task.world_T_part(op, p), h)
+    for link in plan.links:
+        for s, step in enumerate(link.handoffs):
+            frame = link.world_T_handoff
+            if frame is None:
+                problems.append(f"hand-offs of {link.assembly!r} have no hand-off pose")
+                break
+            for role, h in (("giver", step.giver), ("taker", step.taker)):
+                check_reach(
+                    f"hand-off {s} {role} of {link.assembly!r}",
+                    lambda p, frame=frame: frame @ task.goal[p],
+                    h,
+                )
     by_op: dict[int, list[tuple[Variable, Holding]]] = {}
     for v, h in plan.values.items():
         by_op.setdefault(v.op, []).append((v, h))

@@ -12,12 +12,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scenarios.taskfile import dumps_task
 
 from planners.csp import Label, Variable
 from planners.domains import task_variables
-from scenarios.errors import PlanFileError
+from scenarios.errors import InputError, PlanFileError
+from scenarios.poses import Pose
 from scenarios.task import Task
+from scenarios.taskfile import dumps_task
 
 PLAN_FORMAT = "assembly-cell-plan/1"
 
@@ -66,6 +67,8 @@ class LinkState:
     imposed: bool
     transfer: bool
     handoffs: tuple[HandoffStep, ...] = ()
+    world_T_handoff: Pose | None = None
+    """Where the hand-offs hold the assembly's goal frame (None for a direct transfer)."""
 
 
 @dataclass(frozen=True)
@@ -111,6 +114,12 @@ class Plan:
                         {"giver": s.giver.to_json(), "taker": s.taker.to_json()}
                         for s in link.handoffs
                     ],
+                    "handoff_pose": None
+                    if link.world_T_handoff is None
+                    else {
+                        "pos": link.world_T_handoff.pos.tolist(),
+                        "quat": link.world_T_handoff.quat.tolist(),
+                    },
                 }
                 for link in self.links
             ],
@@ -164,6 +173,9 @@ def plan_from_json(data, task: Task, where: str = "<plan>") -> Plan:
                     HandoffStep(Holding.from_json(s["giver"]), Holding.from_json(s["taker"]))
                     for s in d["handoffs"]
                 ),
+                None
+                if d.get("handoff_pose") is None
+                else Pose(d["handoff_pose"]["pos"], d["handoff_pose"]["quat"]),
             )
             for d in data["links"]
         )
@@ -177,7 +189,7 @@ def plan_from_json(data, task: Task, where: str = "<plan>") -> Plan:
         )
     except PlanFileError:
         raise
-    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+    except (KeyError, TypeError, ValueError, AttributeError, InputError) as exc:
         raise PlanFileError(f"{where}: malformed plan ({type(exc).__name__}: {exc})") from None
     check_structure(plan, task, where)
     return plan
@@ -210,3 +222,28 @@ def check_structure(plan: Plan, task: Task, where: str = "<plan>") -> None:
     pairs = sorted((link.former, link.latter) for link in plan.links)
     if pairs != sorted(task.links()):
         raise PlanFileError(f"{where}: the plan's links are not the task's sequential pairs")
+    for link in plan.links:
+        check_link(plan, task, link, where)
+
+
+def check_link(plan: Plan, task: Task, link: LinkState, where: str = "<plan>") -> None:
+    """A transfer keeps one grasp across the link; a regrasp's hand-off chain starts from a
+    grasp the former operation used and ends at the grasp the latter requires."""
+    former, latter = task.sequence[link.former], task.sequence[link.latter]
+    if link.assembly != former.output:
+        raise PlanFileError(f"{where}: link {former.name} moves {link.assembly!r}, not its output")
+    target = plan.values[Variable(link.latter, link.assembly)].label
+    sources = [plan.values[Variable(link.former, a)].label for a in former.inputs]
+    name = f"{where}: link {former.name} -> {latter.name}"
+    if link.transfer:
+        if target not in sources:
+            raise PlanFileError(f"{name} is marked a transfer but no robot keeps grasp {target}")
+        return
+    if not link.handoffs:
+        raise PlanFileError(f"{name} is a regrasp without hand-offs")
+    chain = link.handoffs
+    if chain[0].giver.label not in sources or chain[-1].taker.label != target:
+        raise PlanFileError(f"{name}: the hand-off chain does not join the two operations")
+    for a, b in zip(chain, chain[1:], strict=False):
+        if a.taker.label != b.giver.label:
+            raise PlanFileError(f"{name}: consecutive hand-offs change the grasp")

@@ -42,10 +42,16 @@ DEFAULT_GRASP_SPACING = 0.03
 END_ROLLS = 4
 GRIPPER_TORQUE_LIMIT = 1.0
 
+# The gripper in the TCP frame, from models/youbot/youbot.xml (arm_link_5 origin at z = -0.0875):
+# fingers 46 mm long centred on the TCP, open to +-31.5 mm with their root blocks (finger
+# region, may touch only the grasped geom); finger rail and palm behind them (may touch nothing).
 FINGER_REACH = 0.023
-FINGER_REGION_HALF = np.array([0.010, 0.0215, FINGER_REACH])
-PALM_HALF = np.array([0.025, 0.047, 0.027])
-PALM_CENTRE = np.array([0.0, 0.0, -FINGER_REACH - 0.027 - 0.001])
+FINGER_CENTRE = np.array([0.004, 0.0, -0.00925])
+FINGER_HALF = np.array([0.007, 0.0315, 0.03225])
+PALM_BOXES = (
+    (np.array([0.004, 0.0, -0.051]), np.array([0.012, 0.040, 0.0095])),
+    (np.array([0.0, 0.0, -0.0875]), np.array([0.025, 0.047, 0.027])),
+)
 
 
 def _frame(approach, closing) -> np.ndarray:
@@ -114,12 +120,18 @@ def _homogeneous(rot: np.ndarray, pos) -> np.ndarray:
     return m
 
 
+def _gripper_hits(tcp: Pose, grasped: list, others: list) -> bool:
+    """Whether palm or rail hit any geom, or the finger region one of `others`."""
+    everything = grasped + others
+    return any(
+        box_hits_geoms(tcp @ Pose(centre), half, everything) for centre, half in PALM_BOXES
+    ) or box_hits_geoms(tcp @ Pose(FINGER_CENTRE), FINGER_HALF, others)
+
+
 def _gripper_clear(part: Part, grasped: int, part_T_tcp: Pose) -> bool:
-    palm = part_T_tcp @ Pose(PALM_CENTRE)
     placed = [(g.part_T_geom, g) for g in part.geoms]
-    others = [pg for k, pg in enumerate(placed) if k != grasped]
-    return not box_hits_geoms(palm, PALM_HALF, placed) and not box_hits_geoms(
-        part_T_tcp, FINGER_REGION_HALF, others
+    return not _gripper_hits(
+        part_T_tcp, placed[grasped : grasped + 1], placed[:grasped] + placed[grasped + 1 :]
     )
 
 
@@ -179,8 +191,6 @@ def grasp_is_stable(
     return grasp_torque(task, assembly, part, grasp, world_T_goal) <= torque_limit
 
 
-
-
 def grasp_blocked(task: Task, operation, part: str, grasp: Grasp) -> bool:
     """Whether the gripper (palm and finger region, as boxes) at this grasp would overlap
     another part of the operation's output assembly: a cheap pre-filter, not the contact query."""
@@ -191,6 +201,4 @@ def grasp_blocked(task: Task, operation, part: str, grasp: Grasp) -> bool:
         if other != part
         for g in task.part(other).geoms
     ]
-    return box_hits_geoms(goal_T_tcp @ Pose(PALM_CENTRE), PALM_HALF, placed) or box_hits_geoms(
-        goal_T_tcp, FINGER_REGION_HALF, placed
-    )
+    return _gripper_hits(goal_T_tcp, [], placed)

@@ -14,27 +14,36 @@ from scenarios.errors import CellError, InputError
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
 
+TASK_SUMMARIES = {
+    "simple-chair": ("simple-chair", "chair without its fourth fastener; last operation 3 robots"),
+    "chair": ("chair", "the paper's chair (Fig. 5a); last operation 4 robots"),
+    "stairs-N": ("stairs-3", "N steps of square plates, 3 robots per step (paper Fig. 8)"),
+    "grid-NxN": ("grid-2x2", "N x N grid of square plates, 5 robots per cell (paper Fig. 9)"),
+}
+
+
 def resolve_task(spec: str):
     """A built-in task name (`chair`, `stairs-5`, ...) or the path of a task file."""
-    from scenarios.builtin import builtin_names, builtin_task
+    from scenarios.builtin import builtin_task
     from scenarios.taskfile import load_task
 
     if spec.endswith(".toml") or Path(spec).exists():
         return load_task(spec)
-    if spec in builtin_names() or spec.split("-")[0] in ("stairs", "grid"):
-        return builtin_task(spec)
-    raise InputError(
-        f"unknown task {spec!r}: give a task file path or one of {', '.join(builtin_names())}"
-    )
+    return builtin_task(spec)
 
 
 def cmd_tasks(args: argparse.Namespace) -> int:
     from scenarios.builtin import builtin_names, builtin_task
 
+    print(f"{'task':14s} {'example':12s} {'ops':>4s} {'links':>5s} {'team':>4s}  description")
     for name in builtin_names():
-        task = builtin_task(name.replace("N", "3"))
-        ops = len(task.sequence)
-        print(f"{name:14s} {task.description}  (e.g. {task.name}: {ops} operations)")
+        example, summary = TASK_SUMMARIES[name]
+        task = builtin_task(example)
+        print(
+            f"{name:14s} {example:12s} {len(task.sequence):4d} {len(task.links()):5d} "
+            f"{task.robots:4d}  {summary}"
+        )
+    print("or the path of a task file (TOML, see `assembly-cell task export chair`)")
     return EXIT_OK
 
 
@@ -172,6 +181,108 @@ def _add_planning_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
+def _number_list(kind):
+    def parse(text: str) -> list:
+        try:
+            return [kind(v) for v in text.split(",") if v.strip()]
+        except ValueError:
+            message = f"{text!r} is not a comma-separated list of numbers"
+            raise argparse.ArgumentTypeError(message) from None
+
+    return parse
+
+
+_int_list, _float_list = _number_list(int), _number_list(float)
+
+
+def _limit(value: float | None) -> float | None:
+    """0 means no limit on the command line of the sweeps."""
+    return None if value is not None and value == 0 else value
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    import json
+
+    which = args.experiment
+    if which == "collisions":
+        from scripts.bench_collisions import bench_collisions
+
+        result = bench_collisions(args.robots or 5, args.n, args.seed)
+        print(json.dumps(result, indent=2))
+        print(
+            f"robot-robot checks: ours {result['ours_checks_per_s']:.0f}/s, raw mj_collision "
+            f"{result['raw_checks_per_s']:.0f}/s, ratio {result['ratio']:.2f} (goal >= 0.5)"
+        )
+        return EXIT_OK
+    if which == "motion":
+        from scripts.bench_motion import bench_motion
+
+        print(json.dumps(bench_motion(args.n, args.seed), indent=2))
+        return EXIT_OK
+
+    from scripts import bench_tables
+
+    common = dict(jobs=args.jobs, out_dir=args.out_dir, dask=args.dask, progress=not args.quiet)
+    if which == "table1":
+        out = bench_tables.table1(
+            runs=args.runs or 50,
+            time_limit=_limit(args.time_limit if args.time_limit is not None else 1800.0),
+            patience=args.patience,
+            **common,
+        )
+    elif which == "table2":
+        out = bench_tables.table2(
+            stairs=args.stairs,
+            grids=args.grids,
+            runs=args.runs or 10,
+            time_limit=_limit(args.time_limit if args.time_limit is not None else 3600.0),
+            checkpoints=args.checkpoints,
+            **common,
+        )
+    else:
+        out = bench_tables.profile(
+            task=args.task,
+            runs=args.runs or 50,
+            time_limit=_limit(args.time_limit if args.time_limit is not None else 1800.0),
+            patience=args.patience,
+            final_regrasps=args.final_regrasps,
+            **common,
+        )
+    print(out.text, end="")
+    for kind, path in out.files.items():
+        print(f"{kind}: {path}")
+    return EXIT_OK
+
+
+def _add_bench_parser(sub) -> None:
+    p = sub.add_parser("bench", help="benchmarks and the paper's experiments")
+    p.add_argument("experiment", choices=("table1", "table2", "profile", "collisions", "motion"))
+    p.add_argument("--runs", type=_positive_int, default=None, help="runs per row")
+    p.add_argument(
+        "--time-limit",
+        type=_nonnegative_float,
+        default=None,
+        metavar="S",
+        help="per run (table1/profile 1800, table2 3600; 0 = none)",
+    )
+    p.add_argument("--patience", type=_nonnegative_float, default=15.0, metavar="S")
+    p.add_argument("--jobs", type=_positive_int, default=None, help="worker processes")
+    p.add_argument("--out-dir", default="bench", help="results folder (resumable)")
+    p.add_argument("--dask", default=None, metavar="ADDRESS", help="Dask scheduler address")
+    p.add_argument("--stairs", type=_int_list, default=[9, 16, 25], help="table2: e.g. 9,16,25")
+    p.add_argument("--grids", type=_int_list, default=[2, 3, 4], help="table2: e.g. 2,3,4")
+    p.add_argument(
+        "--checkpoints", type=_float_list, default=[90.0, 3600.0], help="table2: seconds"
+    )
+    p.add_argument("--task", default="chair", help="profile: the task")
+    p.add_argument("--final-regrasps", type=int, default=None, help="profile: runs to average")
+    p.add_argument("--robots", type=_positive_int, default=None, help="collisions: robots")
+    p.add_argument("--n", type=_positive_int, default=20000, help="collisions/motion: samples")
+    p.add_argument("--seed", type=_seed, default=0)
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=cmd_bench)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="assembly-cell",
@@ -192,6 +303,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_planning_options(p)
     p.add_argument("--out", required=True, metavar="PLAN.json")
     p.set_defaults(func=cmd_plan)
+
+    _add_bench_parser(sub)
     return parser
 
 

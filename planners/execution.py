@@ -1,0 +1,382 @@
+"""The execution pipeline: plan -> allocation -> schedule (motions) -> physics -> result.
+
+`execute_plan` runs a grasp plan in MuJoCo physics and judges it (DESIGN section 4);
+`run_task` plans the grasps first and, when a move has no path, drops the configuration it
+ends at from its domain and plans the grasps again (the paper's section 7 remedy), a few times
+at most, through `ExcludingDomainCache`, a `DomainCache` that filters the domains it hands out.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cell.collision import CollisionChecker
+from cell.execute import ExecutionParams, ExecutionRecord, execute_schedule
+from cell.success import judge, pose_errors
+from cell.world import World
+from planners.allocation import Allocation, allocate
+from planners.domains import Domain, DomainCache
+from planners.grasp_planning import PlanningResult, plan_task
+from planners.plan import Plan
+from planners.scheduling import (
+    ExcludeKey,
+    MotionPlanningError,
+    ScheduleParams,
+    ScheduleResult,
+    build_schedule,
+)
+from scenarios.errors import InfeasibleError
+from scenarios.task import Task
+
+DEFAULT_REPLANS = 3
+
+
+@dataclass(frozen=True)
+class ExecutionResult:
+    """The report's `execution` block and what produced it."""
+
+    success: bool
+    max_position_error_m: float
+    max_angle_error_deg: float
+    dropped_parts: int
+    robot_contacts: int
+    steps: int
+    steps_total: int
+    weld_groups: int
+    failure: str | None
+    reasons: tuple[str, ...]
+    motion_s: float
+    execution_s: float
+    sim_s: float
+    moves: int
+    rrt_moves: int
+    move_ms_median: float
+    dropped: tuple[str, ...] = ()
+    contact_pairs: tuple[tuple[str, str], ...] = ()
+    robots_busy_max: int = 0
+
+    @property
+    def realtime_factor(self) -> float:
+        return self.sim_s / self.execution_s if self.execution_s > 0 else float("inf")
+
+    def report(self) -> dict:
+        """The `execution` block of the report (fixed keys first, then extras)."""
+        return {
+            "success": self.success,
+            "max_position_error_m": self.max_position_error_m,
+            "max_angle_error_deg": self.max_angle_error_deg,
+            "dropped_parts": self.dropped_parts,
+            "robot_contacts": self.robot_contacts,
+            "steps": self.steps,
+            "steps_total": self.steps_total,
+            "weld_groups": self.weld_groups,
+            "failure": self.failure,
+            "reasons": list(self.reasons),
+            "dropped": list(self.dropped),
+            "sim_s": round(self.sim_s, 3),
+            "realtime_factor": round(self.realtime_factor, 2),
+            "moves": self.moves,
+            "rrt_moves": self.rrt_moves,
+            "move_ms_median": round(self.move_ms_median, 2),
+            "robots_busy_max": self.robots_busy_max,
+        }
+
+
+def failed_before_physics(message: str, motion_s: float, steps_total: int = 0) -> ExecutionResult:
+    """A result for a plan that never reached physics (allocation or motion failed)."""
+    nan = float("nan")
+    return ExecutionResult(
+        success=False,
+        max_position_error_m=nan,
+        max_angle_error_deg=nan,
+        dropped_parts=0,
+        robot_contacts=0,
+        steps=0,
+        steps_total=steps_total,
+        weld_groups=0,
+        failure=message,
+        reasons=(message,),
+        motion_s=motion_s,
+        execution_s=0.0,
+        sim_s=0.0,
+        moves=0,
+        rrt_moves=0,
+        move_ms_median=0.0,
+    )
+
+
+def judge_record(
+    task: Task, record: ExecutionRecord, sched: ScheduleResult, allocation: Allocation
+) -> ExecutionResult:
+    """DESIGN section 4's verdict on a physics record."""
+    errors = pose_errors(record.world_T_parts, task.goal)
+    verdict = judge(
+        errors,
+        record.weld_groups,
+        len(record.dropped),
+        record.robot_contacts,
+        record.steps_done,
+        record.steps_total,
+    )
+    reasons = verdict.reasons if record.failure is None else (record.failure, *verdict.reasons)
+    return ExecutionResult(
+        success=verdict.success and record.failure is None,
+        max_position_error_m=verdict.max_position_error_m,
+        max_angle_error_deg=verdict.max_angle_error_deg,
+        dropped_parts=verdict.dropped_parts,
+        robot_contacts=verdict.robot_contacts,
+        steps=verdict.steps,
+        steps_total=verdict.steps_total,
+        weld_groups=verdict.weld_groups,
+        failure=record.failure,
+        reasons=reasons,
+        motion_s=sched.motion_s,
+        execution_s=record.wall_s,
+        sim_s=record.sim_s,
+        moves=len(sched.moves),
+        rrt_moves=sum(m.method == "rrt-connect" for m in sched.moves),
+        move_ms_median=sched.move_ms_median,
+        dropped=record.dropped,
+        contact_pairs=record.contact_pairs,
+        robots_busy_max=allocation.max_busy,
+    )
+
+
+@dataclass
+class CellSession:
+    """The execution world and the collision checker of one task, built once and reused."""
+
+    task: Task
+    world: World = None
+    checker: CollisionChecker = None
+
+    def __post_init__(self):
+        if self.world is None:
+            self.world = World(self.task)
+        if self.checker is None:
+            self.checker = CollisionChecker(self.world)
+
+
+def prepare(
+    task: Task,
+    plan: Plan,
+    session: CellSession,
+    *,
+    seed: int = 0,
+    schedule_params: ScheduleParams | None = None,
+) -> tuple[Allocation, ScheduleResult]:
+    """Allocation and schedule of a plan (MotionPlanningError when a move has no path)."""
+    allocation = allocate(task, plan)
+    sched = build_schedule(task, allocation, session.checker, schedule_params, seed=seed)
+    return allocation, sched
+
+
+def frame_callback(video, renderer_factory=None) -> Callable[[World], None] | None:
+    """A physics frame callback appending rendered frames to `video` (cell.render.VideoWriter)."""
+    if video is None:
+        return None
+    from cell.render import Renderer
+
+    state: dict = {}
+
+    def frame(world: World) -> None:
+        if "renderer" not in state:
+            state["renderer"] = (renderer_factory or Renderer)(world)
+        video.append(state["renderer"].frame())
+
+    frame.close = lambda: state["renderer"].close() if "renderer" in state else None
+    return frame
+
+
+def execute_plan(
+    task: Task,
+    plan: Plan,
+    *,
+    seed: int = 0,
+    video=None,
+    session: CellSession | None = None,
+    schedule_params: ScheduleParams | None = None,
+    execution_params: ExecutionParams | None = None,
+    frame: Callable[[World], None] | None = None,
+) -> ExecutionResult:
+    """Allocate robots, plan every move, run the schedule in physics and judge the result.
+
+    `video` (a cell.render.VideoWriter) gets a frame every `execution_params.frame_every`
+    physics steps; `frame` is a custom per-frame callback instead. Planning failures before
+    physics are reported as an unsuccessful result with the failure named.
+    """
+    session = session or CellSession(task)
+    clock = time.perf_counter()
+    try:
+        allocation, sched = prepare(task, plan, session, seed=seed, schedule_params=schedule_params)
+    except InfeasibleError as exc:
+        return failed_before_physics(str(exc), time.perf_counter() - clock)
+    callback = frame or frame_callback(video)
+    try:
+        record = execute_schedule(session.world, sched.schedule, execution_params, callback)
+    finally:
+        if callback is not None and hasattr(callback, "close"):
+            callback.close()
+    return judge_record(task, record, sched, allocation)
+
+
+@dataclass
+class ExcludingDomainCache(DomainCache):
+    """A DomainCache whose domains leave out excluded values (the replanning hook).
+
+    `excluded` holds keys from planners.scheduling: ("variable", Variable, config) and
+    ("handoff", assembly, config).
+    """
+
+    excluded: set = field(default_factory=set)
+
+    @staticmethod
+    def _filter(domain: Domain, configs: list[np.ndarray]) -> Domain:
+        if not configs:
+            return domain
+        keep = np.ones(len(domain), bool)
+        for q in configs:
+            keep &= ~np.all(np.abs(domain.configs - np.asarray(q)) < 1e-6, axis=1)
+        labels = tuple(lab for lab, k in zip(domain.labels, keep, strict=True) if k)
+        return Domain(domain.configs[keep], labels, domain.stats)
+
+    def domains(self, task, *args, **kwargs):
+        out = super().domains(task, *args, **kwargs)
+        for v, d in out.items():
+            drop = [np.array(k[2]) for k in self.excluded if k[0] == "variable" and k[1] == v]
+            out[v] = self._filter(d, drop)
+        return out
+
+    def handoff(self, task, assembly, *args, **kwargs):
+        d = super().handoff(task, assembly, *args, **kwargs)
+        drop = [np.array(k[2]) for k in self.excluded if k[0] == "handoff" and k[1] == assembly]
+        return self._filter(d, drop)
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What `run_task` did: the final planning result, the execution, the remedies applied."""
+
+    planning: PlanningResult | None
+    execution: ExecutionResult
+    excluded: tuple[ExcludeKey, ...]
+    replans: int
+    planning_s: float
+    motion_s: float
+    execution_s: float
+    total_s: float
+    failed_moves: tuple[str, ...] = ()
+
+
+def run_task(
+    task: Task,
+    *,
+    planner: str = "anytime",
+    seed: int = 0,
+    time_limit: float | None = None,
+    patience: float | None = 15.0,
+    max_replans: int = DEFAULT_REPLANS,
+    session: CellSession | None = None,
+    cache: DomainCache | None = None,
+    schedule_params: ScheduleParams | None = None,
+    execution_params: ExecutionParams | None = None,
+    video=None,
+    progress: Callable[[str], None] | None = None,
+    **plan_kwargs,
+) -> RunResult:
+    """plan_task + allocate + schedule + motion + execute, replanning on a move without path.
+
+    InfeasibleError from grasp planning propagates (the CLI reports it, exit 1). A move with no
+    path after `max_replans` replans gives an unsuccessful result naming the move.
+    """
+    clock = time.perf_counter()
+    session = session or CellSession(task)
+    base = cache or DomainCache()
+    excl = ExcludingDomainCache(directory=base.directory)
+    say = progress or (lambda message: None)
+    planning_s = motion_s = 0.0
+    failed: list[str] = []
+    result = None
+    for attempt in range(max_replans + 1):
+        t0 = time.perf_counter()
+        result = plan_task(
+            task,
+            session.checker,
+            planner=planner,
+            seed=seed,
+            time_limit=time_limit,
+            patience=patience,
+            cache=excl,
+            **plan_kwargs,
+        )
+        planning_s += time.perf_counter() - t0
+        t1 = time.perf_counter()
+        try:
+            allocation, sched = prepare(
+                task, result.plan, session, seed=seed, schedule_params=schedule_params
+            )
+        except MotionPlanningError as exc:
+            motion_s += time.perf_counter() - t1
+            failed.append(exc.move)
+            if exc.exclude is None or attempt == max_replans or exc.exclude in excl.excluded:
+                execution = failed_before_physics(str(exc), motion_s)
+                return RunResult(
+                    result,
+                    execution,
+                    tuple(excl.excluded),
+                    attempt,
+                    planning_s,
+                    motion_s,
+                    0.0,
+                    time.perf_counter() - clock,
+                    tuple(failed),
+                )
+            say(f"no path for '{exc.move}': dropping that configuration, planning grasps again")
+            excl.excluded.add(exc.exclude)
+            continue
+        except InfeasibleError as exc:
+            motion_s += time.perf_counter() - t1
+            execution = failed_before_physics(str(exc), motion_s)
+            return RunResult(
+                result,
+                execution,
+                tuple(excl.excluded),
+                attempt,
+                planning_s,
+                motion_s,
+                0.0,
+                time.perf_counter() - clock,
+                tuple(failed),
+            )
+        motion_s += time.perf_counter() - t1
+        say(f"scheduled {len(sched.moves)} moves in {sched.motion_s:.2f} s; running physics")
+        callback = frame_callback(video)
+        try:
+            record = execute_schedule(session.world, sched.schedule, execution_params, callback)
+        finally:
+            if callback is not None:
+                callback.close()
+        execution = judge_record(task, record, sched, allocation)
+        execution = _with_motion_s(execution, motion_s)
+        return RunResult(
+            result,
+            execution,
+            tuple(excl.excluded),
+            attempt,
+            planning_s,
+            motion_s,
+            record.wall_s,
+            time.perf_counter() - clock,
+            tuple(failed),
+        )
+    raise AssertionError("unreachable")
+
+
+def _with_motion_s(result: ExecutionResult, motion_s: float) -> ExecutionResult:
+    from dataclasses import replace
+
+    return replace(result, motion_s=motion_s)

@@ -1,0 +1,655 @@
+"""From an allocation to a schedule: every motion planned, steps in execution order.
+
+The cell is tracked symbolically while planning: every robot's configuration, what it holds (the
+parts' poses in its TCP frame, fixed at the grasp), where the resting parts are. One robot moves
+at a time, the others standing still, so a move is valid when the mover (carrying its assembly
+rigidly) touches nothing: its validity is a `MotionScene` of the collision checker.
+
+A move is, in order of preference: the straight segment; a base-first or arm-first dog-leg
+(the arm tucked at home when nothing is carried); RRT-Connect (planners.motion) within the
+cell's bounds and the hardware joint limits. Grasps are approached along the TCP z axis from a
+pre-grasp pose backed off `approach_m` (the grasped part is ignored on that last segment), and
+left the same way; a robot bringing an input to an assembly operation where others already
+wait comes in along the line between the assemblies' centres.
+
+A move that cannot be planned raises `MotionPlanningError`, which names the move and, when the
+move ends at a plan's configuration, the domain value to exclude before planning grasps again.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from cell.collision import CollisionChecker
+from cell.kinematics import (
+    HARDWARE_LOWER,
+    HARDWARE_UPPER,
+    HOME,
+    TCP_OFFSET,
+    ik_for_base,
+    world_T_tcp,
+)
+from cell.schedule import Fasten, Grasp, Handoff, Move, Release, Schedule
+from cell.world import CONFIG_DIM, World, joined_pairs, parking_configurations
+from planners.allocation import Allocation, Assemble, Pass, Pick
+from planners.csp import Variable
+from planners.motion import (
+    MotionBounds,
+    Resolution,
+    TimedPath,
+    plan_motion,
+    time_parameterize,
+    wrap_angle,
+)
+from scenarios.errors import InfeasibleError
+from scenarios.poses import Pose
+from scenarios.task import Task
+
+ExcludeKey = tuple
+CARTESIAN_STEP_M = 0.01
+FINE_METHODS = ("cartesian", "scripted")
+
+
+@dataclass(frozen=True)
+class ScheduleParams:
+    """Motion planning settings for scheduling."""
+
+    rrt_time_s: float = 1.0
+    approach_m: float = 0.08
+    insert_m: float = 0.06
+    settle_s: float = 0.3
+    resolution: Resolution = field(
+        default_factory=lambda: Resolution(base_m=0.02, angle_rad=math.radians(3.0))
+    )
+    fine_resolution: Resolution = field(
+        default_factory=lambda: Resolution(base_m=0.01, angle_rad=math.radians(1.0))
+    )
+    speed_scale: float = 1.0
+    joint_velocity: float = 0.8
+    base_speed: float = 0.6
+    base_yaw_rate: float = 0.8
+    fine_speed: float = 0.5
+    ease_s: float = 0.6
+    clearance_m: float = 0.03
+    near_clearance_m: float = 0.01
+    near_end_m: float = 0.3
+
+
+class MotionPlanningError(InfeasibleError):
+    """No path for a move; `exclude` is the domain value to drop and replan, if any."""
+
+    def __init__(self, message: str, move: str, exclude: ExcludeKey | None):
+        super().__init__(message)
+        self.move = move
+        self.exclude = exclude
+
+
+@dataclass(frozen=True)
+class MoveStat:
+    """How one move was found: its name, method, planning time and validity checks."""
+
+    name: str
+    method: str
+    planning_s: float
+    checks: int
+    duration_s: float
+
+
+@dataclass(frozen=True)
+class ScheduleResult:
+    schedule: Schedule
+    moves: tuple[MoveStat, ...]
+    motion_s: float
+
+    @property
+    def move_ms_median(self) -> float:
+        times = [m.planning_s * 1000 for m in self.moves if m.method != "scripted"]
+        return float(np.median(times)) if times else 0.0
+
+
+def eased(path: TimedPath, ramp_s: float) -> TimedPath:
+    """The same waypoints re-timed to start and stop smoothly: the speed ramps up over `ramp_s`
+    and down over the last `ramp_s` (a trapezoid; the path takes ramp_s longer), so that the
+    servos arrive without the millimetres of dynamic error an abrupt stop leaves."""
+    t, total = np.asarray(path.times, dtype=float), path.duration
+    if ramp_s <= 0 or total <= 0 or len(t) < 2:
+        return path
+    r = min(ramp_s, total)
+    end = total + r
+    out = np.where(
+        t < r / 2,
+        np.sqrt(2 * r * np.clip(t, 0, None)),
+        np.where(t <= total - r / 2, t + r / 2, end - np.sqrt(2 * r * np.clip(total - t, 0, None))),
+    )
+    out[0] = 0.0
+    keep = np.concatenate([[True], np.diff(out) > 1e-9])
+    return TimedPath(out[keep], np.asarray(path.configs)[keep])
+
+
+def exclude_key_variable(v: Variable, config) -> ExcludeKey:
+    return ("variable", v, tuple(np.round(np.asarray(config, dtype=float), 9)))
+
+
+def exclude_key_handoff(assembly: str, config) -> ExcludeKey:
+    return ("handoff", assembly, tuple(np.round(np.asarray(config, dtype=float), 9)))
+
+
+class Clearance:
+    """How close a robot at q comes to the standing robots and the resting parts.
+
+    A world of K robots and the parts (no floor) where robot 0 is the mover with geom margin
+    `margin` and bits that pair it with the others and the parts only, so MuJoCo reports every
+    pair of geoms closer than the margin with its distance. Physics tracks a path within a few
+    millimetres, so paths keep room (see `Scheduler._validity`)."""
+
+    def __init__(self, task: Task, robot_xml, margin: float):
+        self.world = World(task.parts, robots=max(2, task.robots), floor=False, robot_xml=robot_xml)
+        m = self.world.model
+        m.geom_contype[:] = 0
+        m.geom_conaffinity[:] = 0
+        mover = self.world.robots[0]
+        ids = np.asarray(mover.geom_ids)
+        m.geom_contype[ids], m.geom_conaffinity[ids] = 1, 2
+        m.geom_margin[ids] = margin
+        m.body_margin[np.asarray(mover.body_ids)] = margin  # the broadphase reads body margins
+        obstacles = [np.asarray(r.geom_ids) for r in self.world.robots[1:]]
+        obstacles += [np.asarray(p.geom_ids) for p in self.world.parts]
+        for ids in obstacles:
+            m.geom_contype[ids], m.geom_conaffinity[ids] = 2, 1
+        m.body_contype[:] = 0
+        m.body_conaffinity[:] = 0
+        np.bitwise_or.at(m.body_contype, m.geom_bodyid, m.geom_contype)
+        np.bitwise_or.at(m.body_conaffinity, m.geom_bodyid, m.geom_conaffinity)
+        self.margin = margin
+        self.adr = [np.asarray(r.qpos_adr[:CONFIG_DIM]) for r in self.world.robots]
+        self.owner = None
+
+    def place(self, owner, others, world_T_parts: Mapping[str, Pose]) -> None:
+        """The standing robots' configurations and the parts' poses (others far away)."""
+        if self.owner is owner:
+            return
+        qpos = self.world.data.qpos
+        for j in range(1, len(self.adr)):
+            far = np.r_[1000.0 + 10.0 * j, 1000.0, 0.0, HOME]
+            qpos[self.adr[j]] = others[j - 1] if j <= len(others) else far
+        for k, p in enumerate(self.world.parts):
+            pose = world_T_parts.get(p.name)
+            if pose is None:
+                qpos[p.qpos_adr : p.qpos_adr + 7] = [5.0 * k, 0.0, 50.0, 1, 0, 0, 0]
+            else:
+                qpos[p.qpos_adr : p.qpos_adr + 3] = pose.pos
+                qpos[p.qpos_adr + 3 : p.qpos_adr + 7] = pose.quat
+        self.owner = owner
+
+    def distance(self, q) -> float:
+        """The smallest distance to an obstacle, capped at the margin."""
+        d = self.world.data
+        d.qpos[self.adr[0]] = q
+        mujoco.mj_kinematics(self.world.model, d)
+        mujoco.mj_collision(self.world.model, d)
+        if d.ncon == 0:
+            return self.margin
+        return float(min(self.margin, d.contact.dist[: d.ncon].min()))
+
+
+class _Cell:
+    """The symbolic state: configurations, grips, held parts (tcp_T_part), resting parts."""
+
+    def __init__(self, task: Task, initial: np.ndarray):
+        self.q = np.array(initial, dtype=float)
+        self.grip: dict[int, str] = {}
+        self.held: dict[int, dict[str, Pose]] = {}
+        self.resting: dict[str, Pose] = {p.name: p.world_T_initial for p in task.parts}
+
+    def part_poses(self, exclude_robot: int | None = None) -> dict[str, Pose]:
+        out = dict(self.resting)
+        for r, parts in self.held.items():
+            if r == exclude_robot:
+                continue
+            world_T_tcp_r = world_T_tcp(self.q[r])
+            for name, tcp_T_part in parts.items():
+                out[name] = world_T_tcp_r @ tcp_T_part
+        return out
+
+    def take(self, robot: int, part: str, parts: Mapping[str, Pose]) -> None:
+        """Robot grasps `part`; it now holds every part of `parts` (world poses)."""
+        tcp_T_world = world_T_tcp(self.q[robot]).inverse()
+        self.held[robot] = {n: tcp_T_world @ p for n, p in parts.items()}
+        self.grip[robot] = part
+        for n in parts:
+            self.resting.pop(n, None)
+        for r in list(self.held):
+            if r != robot:
+                for n in parts:
+                    self.held[r].pop(n, None)
+                if not self.held[r]:
+                    del self.held[r]
+
+    def let_go(self, robot: int) -> str:
+        self.held.pop(robot, None)
+        return self.grip.pop(robot)
+
+
+class Scheduler:
+    """Plans the moves of an allocation on a collision checker of the task's world."""
+
+    def __init__(
+        self,
+        task: Task,
+        checker: CollisionChecker,
+        params: ScheduleParams | None = None,
+        *,
+        seed: int = 0,
+        parking: np.ndarray | None = None,
+    ):
+        self.task = task
+        self.checker = checker
+        self.p = params or ScheduleParams()
+        self.seed = int(seed)
+        self.parking = (
+            parking_configurations(task.robots, task.cell_size)
+            if parking is None
+            else np.asarray(parking, dtype=float)
+        )
+        self.bounds = MotionBounds.for_cell(task.cell_size, HARDWARE_LOWER, HARDWARE_UPPER)
+        self.pairs = joined_pairs(task.parts, task.goal) if len(task.parts) > 1 else ()
+        self.steps: list = []
+        self.stats: list[MoveStat] = []
+        self.moves = 0
+        self.clearance = (
+            Clearance(task, checker.pair_world.robot_xml, self.p.clearance_m)
+            if self.p.clearance_m > 0
+            else None
+        )
+
+    # -- validity and paths -----------------------------------------------------------------
+
+    def _validity(self, cell: _Cell, robot: int, ignore=(), ends=()):
+        """Validity of the mover's configurations; with `ends`, also clearance from the standing
+        robots and resting parts: `clearance_m` in general, within `near_end_m` of an end's base
+        position `near_clearance_m` or, where an end itself stands closer, that end's
+        clearance less a millimetre (operation configurations may stand close)."""
+        others = [cell.q[j] for j in range(len(cell.q)) if j != robot]
+        poses = {n: p for n, p in cell.part_poses(exclude_robot=robot).items() if n not in ignore}
+        held = cell.held.get(robot, {})
+        scene = self.checker.motion_scene(others, poses, held)
+        if self.clearance is None or not ends:
+            return lambda q: not scene.collides(q)
+        clearance = self.clearance
+        owner = object()
+        clearance.place(owner, others, poses)
+        near = self.p.near_end_m**2
+        ends_xy = [np.asarray(e[:2], dtype=float) for e in ends]
+        at_ends = min(clearance.distance(e) for e in ends)
+        near_c = max(0.0, min(self.p.near_clearance_m, at_ends - 0.001))
+        far_c = max(near_c, self.p.clearance_m - 1e-9)
+
+        def valid(q) -> bool:
+            if scene.collides(q):
+                return False
+            clearance.place(owner, others, poses)
+            d2 = min(float((q[0] - e[0]) ** 2 + (q[1] - e[1]) ** 2) for e in ends_xy)
+            return clearance.distance(q) >= (near_c if d2 < near else far_c)
+
+        return valid
+
+    def _segment(self, a: np.ndarray, b: np.ndarray, res: Resolution) -> np.ndarray:
+        delta = b - a
+        delta[2] = float(wrap_angle(delta[2]))
+        n = max(
+            1,
+            math.ceil(
+                max(
+                    np.linalg.norm(delta[:2]) / res.base_m,
+                    abs(delta[2]) / res.angle_rad,
+                    np.linalg.norm(delta[3:]) / res.angle_rad,
+                )
+                - 1e-9
+            ),
+        )
+        return a + np.linspace(0.0, 1.0, n + 1)[:, None] * delta
+
+    def _polyline_valid(self, points, valid, res) -> np.ndarray | None:
+        pieces = [points[0][None]]
+        for a, b in zip(points[:-1], points[1:], strict=True):
+            seg = self._segment(np.array(a), np.array(b), res)
+            if not all(valid(q) for q in seg[1:]):
+                return None
+            pieces.append(seg[1:])
+        return np.concatenate(pieces)
+
+    def _dog_legs(self, a: np.ndarray, b: np.ndarray, carrying: bool) -> list[list[np.ndarray]]:
+        legs = [[a, b]]
+        base_first = np.r_[b[:3], a[3:]]
+        arm_first = np.r_[a[:3], b[3:]]
+        legs += [[a, base_first, b], [a, arm_first, b]]
+        if not carrying:
+            tuck_a, tuck_b = np.r_[a[:3], HOME], np.r_[b[:3], HOME]
+            legs.append([a, tuck_a, tuck_b, b])
+        return legs
+
+    def plan_move(
+        self,
+        cell: _Cell,
+        robot: int,
+        goal,
+        name: str,
+        *,
+        ignore=(),
+        exclude: ExcludeKey | None = None,
+        fine: bool = False,
+    ) -> None:
+        """Append a Move of `robot` to `goal` (8-vector) and update the state, or raise."""
+        clock = time.perf_counter()
+        start = cell.q[robot].copy()
+        goal = np.array(goal, dtype=float)
+        goal[2] = start[2] + float(wrap_angle(goal[2] - start[2]))
+        valid = self._validity(cell, robot, ignore, ends=(start, goal))
+        res = self.p.fine_resolution if fine else self.p.resolution
+        carrying = robot in cell.held
+        waypoints, method, checks = None, "straight", 0
+        counter = self.checker.counts["motion"]
+        for k, legs in enumerate(self._dog_legs(start, goal, carrying)):
+            waypoints = self._polyline_valid(legs, valid, res)
+            if waypoints is not None:
+                method = "straight" if k == 0 else "dog-leg"
+                break
+        if waypoints is None:
+            q0 = np.clip(start, self.bounds.low, self.bounds.high)
+            q1 = np.clip(goal, self.bounds.low, self.bounds.high)
+            q0[2], q1[2] = wrap_angle(start[2]), wrap_angle(goal[2])
+            result = plan_motion(
+                q0,
+                q1,
+                valid,
+                self.bounds,
+                time_limit=self.p.rrt_time_s,
+                seed=(self.seed + self.moves) % (2**32 - 2),
+                resolution=res,
+                try_direct=False,
+            )
+            if not result.found:
+                raise MotionPlanningError(
+                    f"no path for move '{name}' (robot {robot}): {result.reason}"
+                    + self._explain(cell, robot, ignore, start, goal),
+                    name,
+                    exclude,
+                )
+            waypoints = np.array(result.waypoints)
+            waypoints[:, 2] += start[2] - waypoints[0, 2]
+            waypoints[0] = start
+            method = "rrt-connect"
+        checks = self.checker.counts["motion"] - counter
+        self._append_move(cell, robot, waypoints, name, method, time.perf_counter() - clock, checks)
+
+    def _explain(self, cell: _Cell, robot: int, ignore, start, goal) -> str:
+        others = [cell.q[j] for j in range(len(cell.q)) if j != robot]
+        poses = {n: p for n, p in cell.part_poses(exclude_robot=robot).items() if n not in ignore}
+        scene = self.checker.motion_scene(others, poses, cell.held.get(robot, {}))
+        notes = []
+        for what, q in (("start", start), ("goal", goal)):
+            hits = scene.explain(q)
+            if hits:
+                shown = ", ".join(f"{a} - {b}" for a, b in hits[:3])
+                notes.append(f"at the {what}: {shown}")
+        return f" ({'; '.join(notes)})" if notes else ""
+
+    def scripted_move(self, cell: _Cell, robot: int, goal, name: str) -> None:
+        """A straight move not checked (the reverse of a checked approach)."""
+        start = cell.q[robot].copy()
+        goal = np.array(goal, dtype=float)
+        goal[2] = start[2] + float(wrap_angle(goal[2] - start[2]))
+        waypoints = self._segment(start, goal, self.p.fine_resolution)
+        self._append_move(cell, robot, waypoints, name, "scripted", 0.0, 0)
+
+    def cartesian_waypoints(self, start: np.ndarray, goal: np.ndarray) -> np.ndarray | None:
+        """Joint waypoints (base fixed at goal's) moving the TCP on the straight line from
+        start's TCP to goal's, orientation kept: IK every `CARTESIAN_STEP_M`, nearest branch."""
+        a, b = world_T_tcp(start), world_T_tcp(goal)
+        n = max(2, math.ceil(float(np.linalg.norm(b.pos - a.pos)) / CARTESIAN_STEP_M))
+        out = [start]
+        for s in np.linspace(0.0, 1.0, n + 1)[1:-1]:
+            options = ik_for_base(Pose(a.pos + s * (b.pos - a.pos), b.quat), goal[:3])
+            if not options:
+                return None
+            prev = out[-1]
+            best = min(options, key=lambda c: float(np.max(np.abs(c[3:] - prev[3:]))))
+            if float(np.max(np.abs(best[3:] - prev[3:]))) > 0.3:
+                return None
+            out.append(np.r_[goal[:3], best[3:]])
+        out.append(goal)
+        return np.array(out)
+
+    def straight_tcp_move(self, cell, robot, goal, name, *, ignore=(), exclude=None, check=True):
+        """Move the TCP in a straight line to goal (base unchanged), checked unless `check`
+        is False (the reverse of a checked approach); planned normally when not possible."""
+        clock = time.perf_counter()
+        start = cell.q[robot].copy()
+        goal = np.array(goal, dtype=float)
+        goal[2] = start[2] + float(wrap_angle(goal[2] - start[2]))
+        points = self.cartesian_waypoints(start, goal)
+        if points is not None:
+            if not check:
+                self._append_move(cell, robot, points, name, "scripted", 0.0, 0)
+                return
+            counter = self.checker.counts["motion"]
+            valid = self._validity(cell, robot, ignore)
+            waypoints = self._polyline_valid(list(points), valid, self.p.fine_resolution)
+            if waypoints is not None:
+                checks = self.checker.counts["motion"] - counter
+                elapsed = time.perf_counter() - clock
+                self._append_move(cell, robot, waypoints, name, "cartesian", elapsed, checks)
+                return
+        if not check:
+            self.scripted_move(cell, robot, goal, name)
+            return
+        self.plan_move(cell, robot, goal, name, ignore=ignore, exclude=exclude, fine=True)
+
+    def _append_move(self, cell, robot, waypoints, name, method, planning_s, checks) -> None:
+        s = self.p.speed_scale * (self.p.fine_speed if method in FINE_METHODS else 1.0)
+        path: TimedPath = time_parameterize(
+            waypoints,
+            joint_velocity=self.p.joint_velocity * s,
+            base_speed=self.p.base_speed * s,
+            base_yaw_rate=self.p.base_yaw_rate * s,
+        )
+        path = eased(path, self.p.ease_s)
+        self.steps.append(Move(robot, path, name, self.p.settle_s))
+        self.stats.append(MoveStat(name, method, planning_s, checks, path.duration))
+        cell.q[robot] = waypoints[-1]
+        self.moves += 1
+
+    # -- poses near a configuration -----------------------------------------------------------
+
+    def shifted_options(self, q: np.ndarray, world_T_new_tcp: Pose) -> list[np.ndarray]:
+        """Configurations with q's base that put the TCP at world_T_new_tcp, nearest arm first."""
+        options = ik_for_base(world_T_new_tcp, q[:3])
+        return sorted(options, key=lambda c: float(np.max(np.abs(c[3:] - q[3:]))))
+
+    def clear_pose(self, cell: _Cell, robot: int, q: np.ndarray, offsets, ignore=()):
+        """The first valid configuration, base unchanged, with the TCP moved by one of the
+        `offsets` (functions world_T_tcp -> new world_T_tcp), or None."""
+        valid = self._validity(cell, robot, ignore)
+        for offset in offsets:
+            for option in self.shifted_options(q, offset(world_T_tcp(q))):
+                if valid(option):
+                    return option
+        return None
+
+    def backed_off(self, cell: _Cell, robot: int, q: np.ndarray, ignore=()) -> np.ndarray | None:
+        """A valid q with the TCP backed off along its approach (z) axis, base unchanged."""
+        d = self.p.approach_m
+        offsets = [
+            (lambda t, s=s: t @ Pose((0.0, 0.0, -s))) for s in (d, 0.6 * d, 0.3 * d, 1.5 * d)
+        ]
+        return self.clear_pose(cell, robot, q, offsets, ignore)
+
+    # -- events -------------------------------------------------------------------------------
+
+    def approach(self, cell, robot, q_goal, part, name, exclude) -> None:
+        """Pre-grasp pose (planned), then straight along the TCP z to q_goal ignoring `part`."""
+        pre = self.backed_off(cell, robot, q_goal)
+        if pre is not None:
+            self.plan_move(cell, robot, pre, f"{name}: to pre-grasp", exclude=exclude)
+        self.straight_tcp_move(
+            cell, robot, q_goal, f"{name}: approach", ignore=(part,), exclude=exclude
+        )
+
+    def retreat_and_park(self, cell, robot, released: str, name: str) -> None:
+        back = self.backed_off(cell, robot, cell.q[robot], ignore=(released,))
+        if back is not None:
+            self.straight_tcp_move(cell, robot, back, f"{name}: retreat", ignore=(released,))
+        self.plan_move(cell, robot, self.parking[robot], f"{name}: park")
+
+    def pick(self, cell: _Cell, e: Pick) -> None:
+        op = self.task.sequence[e.op]
+        part = e.holding.label.part
+        exclude = exclude_key_variable(e.variable, e.holding.config)
+        self.approach(cell, e.robot, e.holding.config, part, f"{op.name}: robot {e.robot}", exclude)
+        self.steps.append(Grasp(e.robot, part, f"{op.name}: robot {e.robot} grasps {part}"))
+        cell.take(e.robot, part, {part: cell.resting[part]})
+        lift = self.lift_pose(cell, e.robot, e.holding.config)
+        if lift is None:
+            raise MotionPlanningError(
+                f"no way to lift {part!r} off the floor from {op.name!r}'s configuration",
+                f"{op.name}: robot {e.robot} lifts {part}",
+                exclude,
+            )
+        name = f"{op.name}: robot {e.robot} lifts {part}"
+        if np.allclose(lift[:3], e.holding.config[:3]):
+            self.straight_tcp_move(cell, e.robot, lift, name, check=False)
+        else:
+            self.scripted_move(cell, e.robot, lift, name)
+
+    def lift_pose(self, cell: _Cell, robot: int, q: np.ndarray) -> np.ndarray | None:
+        """A valid configuration holding the just-grasped part higher: TCP raised, the base
+        unchanged or, when the part would hit the chassis, backed away from it."""
+        d = self.p.approach_m
+        tcp = world_T_tcp(q)
+        away = q[:2] - tcp.pos[:2]
+        away = away / max(float(np.linalg.norm(away)), 1e-9)
+        valid = self._validity(cell, robot)
+        for back in (0.0, 0.1, 0.2, 0.3, 0.45):
+            base = np.r_[q[:2] + back * away, q[2]]
+            for h in (d, 1.5 * d, 0.6 * d, 0.3 * d):
+                target = Pose(tcp.pos + (0.0, 0.0, h), tcp.quat)
+                options = ik_for_base(target, base)
+                options.sort(key=lambda c: float(np.max(np.abs(c[3:] - q[3:]))))
+                for option in options:
+                    if valid(option):
+                        return option
+        return None
+
+    def assemble(self, cell: _Cell, e: Assemble) -> None:
+        op = self.task.sequence[e.op]
+        order = sorted(e.members, key=lambda m: -len(self.task.assembly_parts(m.variable.assembly)))
+        placed: list[np.ndarray] = []
+        for m in order:
+            name = f"{op.name}: robot {m.robot} brings {m.variable.assembly}"
+            exclude = exclude_key_variable(m.variable, m.holding.config)
+            parts = self.task.assembly_parts(m.variable.assembly)
+            centre = np.mean([self.task.world_T_part(op, p).pos for p in parts], axis=0)
+            pre = None
+            if placed:
+                away = centre - np.mean(placed, axis=0)
+                norm = float(np.linalg.norm(away))
+                if norm > 1e-6:
+                    shifts = [Pose(away / norm * self.p.insert_m * f) for f in (1.0, 0.5)]
+                    pre = self.clear_pose(
+                        cell, m.robot, m.holding.config, [(lambda t, o=o: o @ t) for o in shifts]
+                    )
+            if pre is not None:
+                self.plan_move(cell, m.robot, pre, f"{name} (pre-insert)", exclude=exclude)
+                self.straight_tcp_move(
+                    cell, m.robot, m.holding.config, f"{name} (insert)", exclude=exclude
+                )
+            else:
+                self.plan_move(cell, m.robot, m.holding.config, name, exclude=exclude)
+            placed.extend(self.task.world_T_part(op, p).pos for p in parts)
+        groups = [set(self.task.assembly_parts(a)) for a in op.inputs]
+        new = tuple(
+            (a, b)
+            for a, b in self.pairs
+            if any(a in g for g in groups)
+            and not any(a in g and b in g for g in groups)
+            and any(b in g for g in groups)
+        )
+        self.steps.append(Fasten(new, f"{op.name}: fasten {len(new)} joints"))
+        output_poses = cell.part_poses()
+        output_parts = {p: output_poses[p] for p in self.task.assembly_parts(op.output)}
+        grip = cell.grip[e.keeper]
+        released = []
+        for m in order:
+            if m.robot != e.keeper:
+                part = cell.let_go(m.robot)
+                self.steps.append(
+                    Release(m.robot, part, f"{op.name}: robot {m.robot} releases {part}")
+                )
+                released.append((m.robot, part))
+        cell.take(e.keeper, grip, output_parts)
+        for robot, part in released:
+            self.retreat_and_park(cell, robot, part, f"{op.name}: robot {robot}")
+
+    def handoff(self, cell: _Cell, e: Pass) -> None:
+        name = f"hand-off {e.step} of {e.assembly}"
+        self.plan_move(
+            cell,
+            e.giver,
+            e.giver_holding.config,
+            f"{name}: giver robot {e.giver} to the hand-off pose",
+            exclude=exclude_key_handoff(e.assembly, e.giver_holding.config),
+        )
+        part = e.taker_holding.label.part
+        self.approach(
+            cell,
+            e.taker,
+            e.taker_holding.config,
+            part,
+            f"{name}: taker robot {e.taker}",
+            exclude_key_handoff(e.assembly, e.taker_holding.config),
+        )
+        given = cell.grip[e.giver]
+        poses = cell.part_poses()
+        parts = {p: poses[p] for p in self.task.assembly_parts(e.assembly)}
+        cell.let_go(e.giver)
+        cell.take(e.taker, part, parts)
+        tcp_T_part = world_T_tcp(e.taker_holding.config).inverse() @ parts[part]
+        gripper_T_part = Pose((0.0, 0.0, TCP_OFFSET)) @ tcp_T_part
+        self.steps.append(
+            Handoff(e.giver, given, e.taker, part, f"{name}: robots swap", gripper_T_part)
+        )
+        self.retreat_and_park(cell, e.giver, given, f"{name}: giver robot {e.giver}")
+        wait = np.r_[self.parking[e.taker][:3], cell.q[e.taker][3:]]
+        self.plan_move(cell, e.taker, wait, f"{name}: taker robot {e.taker} waits aside")
+
+    def build(self, allocation: Allocation) -> ScheduleResult:
+        clock = time.perf_counter()
+        self.steps, self.stats, self.moves = [], [], 0
+        cell = _Cell(self.task, self.parking)
+        for e in allocation.events:
+            if isinstance(e, Pick):
+                self.pick(cell, e)
+            elif isinstance(e, Assemble):
+                self.assemble(cell, e)
+            else:
+                self.handoff(cell, e)
+        schedule = Schedule(self.parking, tuple(self.steps))
+        return ScheduleResult(schedule, tuple(self.stats), time.perf_counter() - clock)
+
+
+def build_schedule(
+    task: Task,
+    allocation: Allocation,
+    checker: CollisionChecker,
+    params: ScheduleParams | None = None,
+    *,
+    seed: int = 0,
+) -> ScheduleResult:
+    """Plan every move of `allocation` and lay the steps out in execution order."""
+    return Scheduler(task, checker, params, seed=seed).build(allocation)

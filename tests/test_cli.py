@@ -1,0 +1,120 @@
+"""The command line: listing, export, planning files and reports, and bad input as exit 2."""
+
+import json
+
+import pytest
+
+from scripts.cli import main
+
+REPORT_KEYS = {
+    "task",
+    "planner",
+    "seed",
+    "robots",
+    "operations",
+    "variables",
+    "transfers_total",
+    "transfers_solved",
+    "regrasps",
+    "handoffs",
+    "domain_sizes",
+    "timings",
+    "profile",
+    "collision_checks",
+    "video",
+}
+TIMING_KEYS = {
+    "domains_s",
+    "first_solution_s",
+    "best_solution_s",
+    "algorithm1_s",
+    "regrasp_s",
+    "planning_s",
+    "motion_s",
+    "execution_s",
+    "total_s",
+}
+
+
+@pytest.fixture(autouse=True)
+def private_cache(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("ASSEMBLY_CELL_CACHE", str(tmp_path_factory.getbasetemp() / "cli-cache"))
+
+
+def test_tasks_lists_every_family(capsys):
+    assert main(["tasks"]) == 0
+    out = capsys.readouterr().out
+    for name in ("simple-chair", "chair", "stairs-N", "grid-NxN"):
+        assert name in out
+
+
+def test_task_export_round_trips_through_a_file(capsys, tmp_path):
+    assert main(["task", "export", "chair"]) == 0
+    text = capsys.readouterr().out
+    path = tmp_path / "chair.toml"
+    path.write_text(text)
+    assert main(["task", "export", str(path)]) == 0
+    assert capsys.readouterr().out == text
+
+
+def test_plan_writes_the_plan_and_a_report(tmp_path, capsys):
+    out, report = tmp_path / "plan.json", tmp_path / "report.json"
+    code = main(
+        ["plan", "stairs-1", "--out", str(out), "--report", str(report), "--patience", "1"]
+    )
+    assert code == 0
+    plan = json.loads(out.read_text())
+    assert plan["task"] == "stairs-1" and len(plan["variables"]) == 6
+    rep = json.loads(report.read_text())
+    assert REPORT_KEYS <= rep.keys() and "execution" not in rep
+    assert TIMING_KEYS <= rep["timings"].keys()
+    assert rep["operations"] == 4 and rep["variables"] == 6
+    assert rep["transfers_total"] == 3
+    assert rep["transfers_solved"] + rep["regrasps"] == 3
+    assert all(n > 0 for n in rep["domain_sizes"].values())
+    assert "regrasps" in capsys.readouterr().err
+
+
+def test_quiet_silences_progress(tmp_path, capsys):
+    out = tmp_path / "plan.json"
+    assert main(["plan", "stairs-1", "--out", str(out), "--quiet", "--patience", "0"]) == 0
+    assert capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["plan", "no-such-task", "--out", "{out}"], "no built-in task"),
+        (["plan", "stairs-1", "--robots", "2", "--out", "{out}"], "team of 2"),
+        (["plan", "grid-2x3", "--out", "{out}"], "square"),
+        (["plan", "{bad}", "--out", "{out}"], "bad.toml"),
+        (["task", "export", "{bad}"], "bad.toml"),
+    ],
+)
+def test_bad_input_exits_2_with_a_message_and_writes_nothing(tmp_path, capsys, argv, needle):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "x"\nrobots = "four"\n')
+    out = tmp_path / "plan.json"
+    argv = [a.format(out=out, bad=bad) for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert needle in err and "Traceback" not in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["plan", "stairs-1", "--time-limit", "-1", "--out", "x.json"],
+        ["plan", "stairs-1", "--seed", "abc", "--out", "x.json"],
+        ["plan", "stairs-1", "--planner", "greedy", "--out", "x.json"],
+        ["plan", "stairs-1"],
+        ["frobnicate"],
+    ],
+)
+def test_malformed_options_exit_2(argv, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    assert not (tmp_path / "x.json").exists()

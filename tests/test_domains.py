@@ -1,0 +1,160 @@
+"""Domains: every value grasps its part and is collision-free by an independent MuJoCo query;
+built deterministically, shuffled by the seed, cached safely, explained when empty."""
+
+import dataclasses
+
+import mujoco
+import numpy as np
+import pytest
+
+from cell.collision import CollisionChecker
+from cell.kinematics import HARDWARE_LOWER, HARDWARE_UPPER, world_T_tcp_batch
+from cell.world import World, set_part_pose, set_robot_configuration
+from planners.domains import (
+    DomainCache,
+    DomainParams,
+    build_domains,
+    operation_part_poses,
+    shuffled,
+    task_variables,
+)
+from planners.grasp_planning import build_problem
+from scenarios.builtin import builtin_task
+from scenarios.errors import InfeasibleError
+from scenarios.poses import Pose
+
+TASKS = ("simple-chair", "chair", "stairs-3", "grid-2x2")
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    """Domains of the four tasks the issue names, built once into a private cache."""
+    cache = DomainCache(tmp_path_factory.mktemp("domains"))
+    out = {}
+    for name in TASKS:
+        task = builtin_task(name)
+        checker = CollisionChecker(World(task))
+        out[name] = (task, checker, cache.domains(task, checker))
+    return out
+
+
+class IndependentQuery:
+    """A one-robot world with the floor and every part, asked with plain mj_forward."""
+
+    def __init__(self, task):
+        self.world = World(task.parts, robots=1, goal=task.goal, cell_size=task.cell_size)
+        m = self.world.model
+        self.robot_geoms = set(self.world.robot(0).geom_ids.tolist())
+        self.fingers = set(self.world.robot(0).finger_geom_ids.tolist())
+        self.part_of = {
+            int(g): p.name for p in self.world.parts for g in self.world.part(p.name).geom_ids
+        }
+        self.model = m
+
+    def collisions(self, q, world_T_parts, grasped) -> list[tuple[str, str]]:
+        w = self.world
+        far = 20.0
+        for k, name in enumerate(w.part_names):
+            pose = world_T_parts.get(name, Pose((far + k, far, -5.0)))
+            set_part_pose(w, name, pose)
+        set_robot_configuration(w, 0, q)
+        mujoco.mj_forward(w.model, w.data)
+        hits = []
+        for c in w.data.contact[: w.data.ncon]:
+            g1, g2 = int(c.geom1), int(c.geom2)
+            if g1 not in self.robot_geoms and g2 not in self.robot_geoms:
+                continue
+            other = g2 if g1 in self.robot_geoms else g1
+            mine = g1 if other == g2 else g2
+            if self.part_of.get(other) == grasped and mine in self.fingers:
+                continue
+            hits.append((self.model.geom(mine).name, self.model.geom(other).name))
+        return hits
+
+
+@pytest.mark.parametrize("name", TASKS)
+def test_no_domain_is_empty(built, name):
+    task, _, domains = built[name]
+    assert set(domains) == set(task_variables(task))
+    empty = [v for v, d in domains.items() if len(d) == 0]
+    assert not empty, [domains[v].stats.explain(str(v)) for v in empty]
+
+
+@pytest.mark.parametrize("name", TASKS)
+def test_every_value_grasps_its_part_within_1mm(built, name):
+    task, _, domains = built[name]
+    for v, d in domains.items():
+        op = task.sequence[v.op]
+        tcp = world_T_tcp_batch(d.configs)
+        for i, label in enumerate(d.labels):
+            assert label.part in task.assembly_parts(v.assembly)
+            want = task.world_T_part(op, label.part) @ task.grasps(label.part)[label.grasp].part_T_tcp
+            got = Pose.from_matrix(tcp[i])
+            dp, da = got.distance(want)
+            assert dp < 1e-3 and da < 1e-3, (v, i, dp, da)
+        arm = d.configs[:, 3:]
+        assert np.all(arm >= HARDWARE_LOWER - 1e-9) and np.all(arm <= HARDWARE_UPPER + 1e-9)
+
+
+@pytest.mark.parametrize("name", TASKS)
+def test_every_value_is_collision_free_by_an_independent_query(built, name):
+    task, _, domains = built[name]
+    query = IndependentQuery(task)
+    for v, d in domains.items():
+        poses = operation_part_poses(task, v.op)
+        for q, label in zip(d.configs, d.labels, strict=True):
+            hits = query.collisions(q, poses, label.part)
+            assert not hits, (v, label, hits)
+
+
+def test_domains_are_deterministic_and_the_seed_only_reorders(tmp_path):
+    task = builtin_task("stairs-1")
+    checker = CollisionChecker(World(task))
+    a = build_domains(task, checker, DomainParams(base_samples=4))
+    b = build_domains(task, checker, DomainParams(base_samples=4))
+    for v in a:
+        assert a[v].labels == b[v].labels
+        np.testing.assert_array_equal(a[v].configs, b[v].configs)
+    s1, s2 = shuffled(a, 1), shuffled(a, 2)
+    reordered = 0
+    for v in a:
+        rows = {tuple(r) for r in a[v].configs.round(12)}
+        assert {tuple(r) for r in s1[v].configs.round(12)} == rows
+        reordered += s1[v].labels != s2[v].labels
+    assert reordered > 0
+
+
+def test_cache_hit_rebuild_on_corruption_and_deletion(tmp_path):
+    task = builtin_task("stairs-1")
+    checker = CollisionChecker(World(task))
+    cache = DomainCache(tmp_path)
+    first = cache.domains(task, checker)
+    assert (cache.builds, cache.hits) == (1, 0)
+    again = cache.domains(task, checker)
+    assert (cache.builds, cache.hits) == (1, 1)
+    for v in first:
+        np.testing.assert_array_equal(first[v].configs, again[v].configs)
+        assert first[v].labels == again[v].labels
+    (entry,) = list(tmp_path.glob("*.npz"))
+    entry.write_bytes(b"not a numpy archive")
+    rebuilt = cache.domains(task, checker)
+    assert cache.builds == 2
+    assert {v: len(d) for v, d in rebuilt.items()} == {v: len(d) for v, d in first.items()}
+    entry.unlink()
+    cache.domains(task, checker)
+    assert cache.builds == 3
+    other = DomainCache(tmp_path).domains(task, checker, DomainParams(base_samples=3))
+    assert len(list(tmp_path.glob("*.npz"))) == 2 and other
+
+
+def test_an_unreachable_operation_is_explained():
+    task = builtin_task("stairs-1")
+    op = task.operations[0]
+    high = dataclasses.replace(op, world_T_goal=Pose(op.world_T_goal.pos + [0, 0, 1.5]))
+    task = dataclasses.replace(task, operations=(high,))
+    checker = CollisionChecker(World(task))
+    domains = build_domains(task, checker, DomainParams(base_samples=3))
+    with pytest.raises(InfeasibleError) as err:
+        build_problem(task, domains, checker)
+    message = str(err.value)
+    assert op.name in message and "base samples" in message and "out of reach" in message

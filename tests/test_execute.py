@@ -1,0 +1,88 @@
+"""Physics execution of hand-made schedules: contacts, failing steps, frames, realtime."""
+
+import numpy as np
+import pytest
+
+from cell.execute import ExecutionParams, execute_schedule, reset_world
+from cell.schedule import Fasten, Grasp, Move, Parallel, Release, Schedule
+from cell.world import World, part_pose, robot_configuration
+from planners.motion import time_parameterize
+from scenarios.builtin import builtin_task
+from scenarios.errors import InputError
+
+
+@pytest.fixture(scope="module")
+def world():
+    return World(builtin_task("stairs-2"))
+
+
+@pytest.fixture(scope="module")
+def parking(world):
+    return np.array([robot_configuration(world, i) for i in range(len(world.robots))])
+
+
+def towards(start, goal):
+    return time_parameterize(np.array([start, goal]), base_speed=0.8)
+
+
+def test_driving_into_another_robot_is_counted(world, parking):
+    goal = parking[1].copy()
+    target = parking[0].copy()
+    target[:2] = goal[:2] + 0.3 * (parking[0, :2] - goal[:2]) / np.linalg.norm(
+        parking[0, :2] - goal[:2]
+    )
+    record = execute_schedule(world, Schedule(parking, (Move(0, towards(parking[0], target)),)))
+    assert record.failure is None and record.steps_done == 1
+    assert record.robot_contacts > 0
+    assert any(
+        a.startswith("robot0/")
+        and b.startswith("robot1/")
+        or a.startswith("robot1/")
+        and b.startswith("robot0/")
+        for a, b in record.contact_pairs
+    )
+
+
+def test_parallel_moves_track_their_paths_without_contact(world, parking):
+    goals = parking.copy()
+    goals[:, :2] *= 0.8
+    moves = tuple(Move(i, towards(parking[i], goals[i]), settle_s=0.5) for i in range(2))
+    record = execute_schedule(world, Schedule(parking, (Parallel(moves),)))
+    assert record.robot_contacts == 0 and record.failure is None
+    for i in range(2):
+        assert np.max(np.abs(robot_configuration(world, i)[:2] - goals[i, :2])) < 0.003
+    assert record.sim_s == pytest.approx(max(m.path.duration + 0.5 for m in moves) + 0.5, abs=0.01)
+
+
+def test_releasing_a_part_not_held_stops_the_run(world, parking):
+    steps = (Move(0, towards(parking[0], parking[0] + 0.01)), Release(0, "landing"), Grasp(0, "x"))
+    record = execute_schedule(world, Schedule(parking, steps))
+    assert record.steps_done == 1 and record.steps_total == 3
+    assert "step 1" in record.failure and "does not hold 'landing'" in record.failure
+
+
+def test_fasten_out_of_tolerance_fails_and_welds_nothing(world, parking):
+    record = execute_schedule(world, Schedule(parking, (Fasten((("landing", "riser1"),)),)))
+    assert record.steps_done == 0
+    assert "out of tolerance" in record.failure and "landing-riser1" in record.failure
+    assert record.active_joints == ()
+    assert len(record.weld_groups) == len(world.parts)
+
+
+def test_unknown_part_is_a_failed_step_not_a_crash(world, parking):
+    record = execute_schedule(world, Schedule(parking, (Fasten((("landing", "nope"),)),)))
+    assert record.steps_done == 0 and "unknown part 'nope'" in record.failure
+
+
+def test_frames_every_n_steps_and_reset(world, parking):
+    frames = []
+    params = ExecutionParams(frame_every=50)
+    record = execute_schedule(world, Schedule(parking, ()), params, frame=frames.append)
+    assert record.physics_steps == 250  # the final 0.5 s settle at 2 ms
+    assert len(frames) == 5 and frames[0] is world
+    for spec in world.part_specs:
+        dp, _ = part_pose(world, spec.name).distance(spec.world_T_initial)
+        assert dp < 0.002  # resting where they started
+    reset_world(world, parking)
+    with pytest.raises(InputError, match="starts 1 robots"):
+        reset_world(world, parking[:1])

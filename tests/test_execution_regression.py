@@ -1,0 +1,177 @@
+"""End-to-end execution regressions: built-in tasks planned, scheduled and run in physics.
+
+Every run is judged on the measured numbers, not only on its verdict. Heavy runs carry the
+`slow` marker and stay in the default run; patience and time limits are kept short.
+"""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from cell.execute import execute_schedule
+from cell.schedule import Fasten, Handoff, Move, Schedule
+from planners.csp import Variable
+from planners.domains import DomainCache, handoff_frames
+from planners.execution import CellSession, execute_plan, judge_record, prepare, run_task
+from planners.motion import time_parameterize
+from planners.plan import HandoffStep, Holding, LinkState
+from scenarios.builtin import builtin_task
+from scenarios.errors import InfeasibleError
+
+PLANNING = {"seed": 0, "patience": 1.0, "time_limit": 30.0}
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return DomainCache(tmp_path_factory.mktemp("domains"))
+
+
+@pytest.fixture(scope="module")
+def stairs(cache):
+    task = builtin_task("stairs-2")
+    session = CellSession(task)
+    run = run_task(task, session=session, cache=cache, **PLANNING)
+    return task, session, run
+
+
+def assert_built(execution):
+    assert execution.failure is None, execution.failure
+    assert execution.max_position_error_m <= 0.005
+    assert execution.max_angle_error_deg <= 2.0
+    assert execution.dropped_parts == 0
+    assert execution.robot_contacts == 0
+    assert execution.steps == execution.steps_total > 0
+    assert execution.weld_groups == 1
+    assert execution.success
+
+
+def test_stairs_2_is_built(stairs):
+    task, _, run = stairs
+    assert_built(run.execution)
+    assert run.execution.robots_busy_max <= task.robots
+    assert run.execution.sim_s > 0 and run.execution.moves > 0
+    assert set(run.execution.report()) >= {
+        "success",
+        "max_position_error_m",
+        "max_angle_error_deg",
+        "dropped_parts",
+        "robot_contacts",
+        "steps",
+    }
+
+
+HANDOFF_PLANNING = pytest.mark.xfail(
+    raises=InfeasibleError,
+    strict=True,
+    reason="grasp planning finds no hand-off chain for fastener1 yet (planners/regrasp)",
+)
+PARKING = pytest.mark.xfail(
+    raises=AssertionError,
+    strict=True,
+    reason="a released robot finds no path to its parking spot; park moves have no remedy yet",
+)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "name",
+    [
+        pytest.param("simple-chair", marks=HANDOFF_PLANNING),
+        pytest.param("chair", marks=HANDOFF_PLANNING),
+        pytest.param("grid-2x2", marks=PARKING),
+    ],
+)
+def test_builtin_task_is_built(name, cache):
+    task = builtin_task(name)
+    run = run_task(task, cache=cache, **PLANNING)
+    assert_built(run.execution)
+
+
+def forced_handoff_plan(task, plan, session, cache, assembly="riser1"):
+    """The plan with the transfer of `assembly` replaced by a two-step hand-off chain: the
+    picking robot gives it to a robot with another grasp, which gives it to a third robot with
+    the original grasp, which carries it on."""
+    lid, link = next((i, lk) for i, lk in enumerate(plan.links) if lk.assembly == assembly)
+    label = plan.values[Variable(link.former, assembly)].label
+    checker = session.checker
+    for frame in handoff_frames(task, link.former, link.latter, assembly):
+        domain = cache.handoff(task, assembly, frame, checker)
+        same = [i for i, lab in enumerate(domain.labels) if lab == label]
+        other = [i for i, lab in enumerate(domain.labels) if lab.part == label.part != lab]
+        for g in same:
+            for t in other:
+                if checker.robots_collide(domain.configs[g], domain.configs[t]):
+                    continue
+                first = HandoffStep(
+                    Holding(label, domain.configs[g]), Holding(domain.labels[t], domain.configs[t])
+                )
+                second = HandoffStep(first.taker, first.giver)
+                links = list(plan.links)
+                links[lid] = LinkState(
+                    link.former, link.latter, assembly, False, False, (first, second), frame
+                )
+                return replace(plan, links=tuple(links))
+    pytest.fail(f"no hand-off pair for {assembly} at any hand-off frame")
+
+
+@pytest.mark.slow
+def test_plan_with_handoffs_is_built(stairs, cache):
+    task, session, run = stairs
+    plan = forced_handoff_plan(task, run.planning.plan, session, cache)
+    assert plan.handoffs == 2 and plan.regrasps == 1
+    allocation, sched = prepare(task, plan, session)
+    swaps = [s for s in sched.schedule.steps if isinstance(s, Handoff)]
+    assert len(swaps) == 2 and swaps[1].giver == swaps[0].taker
+    record = execute_schedule(session.world, sched.schedule)
+    assert_built(judge_record(task, record, sched, allocation))
+
+
+@pytest.mark.slow
+def test_robot_driven_into_another_is_a_contact_failure(stairs):
+    task, session, run = stairs
+    allocation, sched = prepare(task, run.planning.plan, session)
+    start = sched.schedule.initial
+    ram = start[0].copy()
+    ram[:2] = start[1, :2] + 0.3 * (start[0, :2] - start[1, :2]) / np.linalg.norm(
+        start[0, :2] - start[1, :2]
+    )
+    back = Move(0, time_parameterize(np.array([ram, start[0]])), "back")
+    broken = Schedule(
+        start,
+        (Move(0, time_parameterize(np.array([start[0], ram])), "ram"), back) + sched.schedule.steps,
+    )
+    result = judge_record(
+        task, execute_schedule(session.world, broken), replace(sched, schedule=broken), allocation
+    )
+    assert result.robot_contacts > 0
+    assert not result.success
+    assert any("robots touched" in r for r in result.reasons)
+
+
+@pytest.mark.slow
+def test_weld_never_switched_on_drops_a_part(stairs):
+    task, session, run = stairs
+    allocation, sched = prepare(task, run.planning.plan, session)
+    steps = list(sched.schedule.steps)
+    k = next(i for i, s in enumerate(steps) if isinstance(s, Fasten))
+    steps[k] = Fasten((), "fasten nothing")
+    broken = Schedule(sched.schedule.initial, tuple(steps))
+    result = judge_record(
+        task, execute_schedule(session.world, broken), replace(sched, schedule=broken), allocation
+    )
+    assert not result.success
+    assert result.dropped_parts > 0
+    assert result.weld_groups > 1
+    assert result.max_position_error_m > 0.005
+
+
+def test_execute_plan_reports_a_plan_it_cannot_schedule(stairs):
+    task, session, run = stairs
+    plan = run.planning.plan
+    values = dict(plan.values)
+    v = Variable(3, "tread1")
+    values[v] = Holding(values[v].label, values[Variable(3, "landing")].config)
+    result = execute_plan(task, replace(plan, values=values), session=session)
+    assert not result.success and result.steps == 0
+    assert "tread1" in result.failure and "no path" in result.failure

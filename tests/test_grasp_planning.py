@@ -1,0 +1,154 @@
+"""The planning pipeline on real MuJoCo domains: plans are valid by fresh queries, hand-offs
+join their operations, plan files round-trip and foreign or broken plans are refused."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from cell.collision import CollisionChecker
+from cell.world import World
+from planners.csp import Variable
+from planners.domains import DomainCache
+from planners.grasp_planning import plan_task, verify_plan
+from planners.plan import Holding, load_plan, save_plan
+from scenarios.builtin import builtin_task
+from scenarios.errors import InputError, PlanFileError
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return DomainCache(tmp_path_factory.mktemp("domains"))
+
+
+@pytest.fixture(scope="module")
+def stairs2():
+    task = builtin_task("stairs-2")
+    return task, CollisionChecker(World(task))
+
+
+@pytest.mark.parametrize("planner", ["naive", "anytime"])
+def test_stairs2_plans_without_regrasps_and_verifies(stairs2, cache, planner):
+    task, checker = stairs2
+    result = plan_task(task, checker, planner=planner, seed=0, patience=2.0, cache=cache)
+    plan = result.plan
+    assert plan.regrasps == 0 and plan.handoffs == 0
+    assert all(link.transfer for link in plan.links)
+    assert verify_plan(plan, task, checker) == []
+    gp = result.grasp_plan
+    assert gp.imposed <= gp.transfers
+    assert result.collision_checks > 0
+
+
+@pytest.fixture(scope="module")
+def regrasp_plan(stairs2, cache):
+    """Patience 0 stops Algorithm 1 at its first plan, so Algorithm 2 has regrasps to plan."""
+    task, checker = stairs2
+    return plan_task(task, checker, planner="anytime", seed=3, patience=0.0, cache=cache)
+
+
+def test_handoffs_join_the_operations_and_do_not_collide(stairs2, regrasp_plan):
+    task, checker = stairs2
+    plan = regrasp_plan.plan
+    assert plan.regrasps > 0
+    assert plan.handoffs >= plan.regrasps
+    assert len(regrasp_plan.regrasp_plans) == plan.regrasps
+    assert all(rp.elapsed_s > 0 for rp in regrasp_plan.regrasp_plans)
+    for link in plan.links:
+        if link.transfer:
+            continue
+        former = task.sequence[link.former]
+        used = {plan.values[Variable(link.former, a)].label for a in former.inputs}
+        assert link.handoffs[0].giver.label in used
+        assert link.handoffs[-1].taker.label == plan.values[Variable(link.latter, link.assembly)].label
+        for step in link.handoffs:
+            assert not checker.robots_collide(step.giver.config, step.taker.config)
+    assert verify_plan(plan, task, checker) == []
+
+
+def test_plan_file_round_trip(stairs2, regrasp_plan, tmp_path):
+    task, _ = stairs2
+    path = tmp_path / "plan.json"
+    save_plan(regrasp_plan.plan, path)
+    loaded = load_plan(path, task)
+    assert loaded.values.keys() == regrasp_plan.plan.values.keys()
+    for v, h in loaded.values.items():
+        assert h.label == regrasp_plan.plan.values[v].label
+        np.testing.assert_array_equal(h.config, regrasp_plan.plan.values[v].config)
+    assert loaded.links == tuple(loaded.links) and len(loaded.links) == len(regrasp_plan.plan.links)
+    assert loaded.to_json() == regrasp_plan.plan.to_json()
+
+
+def test_a_plan_for_another_task_is_refused(regrasp_plan, tmp_path):
+    path = tmp_path / "plan.json"
+    save_plan(regrasp_plan.plan, path)
+    with pytest.raises(PlanFileError, match="not for 'stairs-3'"):
+        load_plan(path, builtin_task("stairs-3"))
+
+
+@pytest.mark.parametrize(
+    "mutate",
+    [
+        lambda d: d.pop("variables"),
+        lambda d: d["variables"].pop(),
+        lambda d: d["variables"][0].update(config=[0.0, 1.0]),
+        lambda d: d["variables"][0].update(config=[float("nan")] * 8),
+        lambda d: d["variables"][0].update(grasp=10_000),
+        lambda d: d["links"].pop(),
+        lambda d: d.update(format="other"),
+    ],
+)
+def test_a_broken_plan_file_is_refused_with_a_message(stairs2, regrasp_plan, tmp_path, mutate):
+    task, _ = stairs2
+    data = regrasp_plan.plan.to_json()
+    mutate(data)
+    path = tmp_path / "broken.json"
+    path.write_text(json.dumps(data))
+    with pytest.raises(PlanFileError):
+        load_plan(path, task)
+    path.write_text("{ not json")
+    with pytest.raises(PlanFileError, match="cannot read"):
+        load_plan(path, task)
+
+
+def test_a_plan_with_colliding_configurations_fails_verification(stairs2, regrasp_plan):
+    task, checker = stairs2
+    plan = regrasp_plan.plan
+    op = max(plan.values, key=lambda v: v.op).op
+    a, b = [v for v in plan.values if v.op == op][:2]
+    moved = dict(plan.values)
+    moved[b] = Holding(moved[b].label, moved[a].config)
+    problems = verify_plan(dataclasses.replace(plan, values=moved), task, checker)
+    assert any("collide" in p for p in problems)
+    assert any("mm from grasp" in p for p in problems)
+
+
+def test_anytime_profile_never_increases_on_simple_chair(cache):
+    task = builtin_task("simple-chair")
+    checker = CollisionChecker(World(task))
+    for seed in (0, 1):
+        try:
+            result = plan_task(task, checker, seed=seed, patience=1.0, cache=cache)
+        except Exception as exc:  # Algorithm 2 may fail; Algorithm 1's profile is what is tested
+            pytest.fail(f"simple-chair seed {seed}: {exc}")
+        profile = [r for _, r in result.grasp_plan.profile]
+        assert profile == sorted(profile, reverse=True)
+        assert result.plan.regrasps <= profile[0]
+        times = [t for t, _ in result.grasp_plan.profile]
+        assert times == sorted(times)
+
+
+def test_naive_meets_its_deadline(cache):
+    task = builtin_task("grid-2x2")
+    checker = CollisionChecker(World(task))
+    cache.domains(task, checker)
+    with pytest.raises(Exception) as err:
+        plan_task(task, checker, planner="naive", time_limit=0.5, cache=cache)
+    assert "ran out of time" in str(err.value)
+
+
+def test_unknown_planner_is_bad_input(stairs2, cache):
+    task, checker = stairs2
+    with pytest.raises(InputError, match="unknown planner"):
+        plan_task(task, checker, planner="greedy", cache=cache)
