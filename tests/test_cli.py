@@ -59,15 +59,13 @@ def test_task_export_round_trips_through_a_file(capsys, tmp_path):
 
 def test_plan_writes_the_plan_and_a_report(tmp_path, capsys):
     out, report = tmp_path / "plan.json", tmp_path / "report.json"
-    code = main(
-        ["plan", "stairs-1", "--out", str(out), "--report", str(report), "--patience", "1"]
-    )
+    code = main(["plan", "stairs-1", "--out", str(out), "--report", str(report), "--patience", "1"])
     assert code == 0
     plan = json.loads(out.read_text())
     assert plan["task"] == "stairs-1" and len(plan["variables"]) == 6
     rep = json.loads(report.read_text())
-    assert REPORT_KEYS <= rep.keys() and "execution" not in rep
-    assert TIMING_KEYS <= rep["timings"].keys()
+    assert rep.keys() >= REPORT_KEYS and "execution" not in rep
+    assert rep["timings"].keys() >= TIMING_KEYS
     assert rep["operations"] == 4 and rep["variables"] == 6
     assert rep["transfers_total"] == 3
     assert rep["transfers_solved"] + rep["regrasps"] == 3

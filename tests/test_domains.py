@@ -88,7 +88,8 @@ def test_every_value_grasps_its_part_within_1mm(built, name):
         tcp = world_T_tcp_batch(d.configs)
         for i, label in enumerate(d.labels):
             assert label.part in task.assembly_parts(v.assembly)
-            want = task.world_T_part(op, label.part) @ task.grasps(label.part)[label.grasp].part_T_tcp
+            grasp = task.grasps(label.part)[label.grasp]
+            want = task.world_T_part(op, label.part) @ grasp.part_T_tcp
             got = Pose.from_matrix(tcp[i])
             dp, da = got.distance(want)
             assert dp < 1e-3 and da < 1e-3, (v, i, dp, da)

@@ -61,7 +61,8 @@ def test_handoffs_join_the_operations_and_do_not_collide(stairs2, regrasp_plan):
         former = task.sequence[link.former]
         used = {plan.values[Variable(link.former, a)].label for a in former.inputs}
         assert link.handoffs[0].giver.label in used
-        assert link.handoffs[-1].taker.label == plan.values[Variable(link.latter, link.assembly)].label
+        required = plan.values[Variable(link.latter, link.assembly)].label
+        assert link.handoffs[-1].taker.label == required
         for step in link.handoffs:
             assert not checker.robots_collide(step.giver.config, step.taker.config)
     assert verify_plan(plan, task, checker) == []
