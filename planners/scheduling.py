@@ -12,8 +12,14 @@ pre-grasp pose backed off `approach_m` (the grasped part is ignored on that last
 left the same way; a robot bringing an input to an assembly operation where others already
 wait comes in along the line between the assemblies' centres.
 
+A released robot parks at its parking spot or, when it cannot get there, at the nearest other
+free spot; failing that it waits where it is, and moves away (to a spot) only when it blocks a
+later move. Long free-space moves are planned at a coarse validity resolution first and checked
+at the normal one before use.
+
 A move that cannot be planned raises `MotionPlanningError`, which names the move and, when the
-move ends at a plan's configuration, the domain value to exclude before planning grasps again.
+move ends at (or leaves from) a plan's configuration, the domain value to exclude before planning
+grasps again.
 """
 
 from __future__ import annotations
@@ -48,7 +54,7 @@ from planners.motion import (
     wrap_angle,
 )
 from scenarios.errors import InfeasibleError
-from scenarios.poses import Pose
+from scenarios.poses import Pose, axis_angle_quat
 from scenarios.task import Task
 
 ExcludeKey = tuple
@@ -70,6 +76,11 @@ class ScheduleParams:
     fine_resolution: Resolution = field(
         default_factory=lambda: Resolution(base_m=0.01, angle_rad=math.radians(1.0))
     )
+    coarse_resolution: Resolution | None = field(
+        default_factory=lambda: Resolution(base_m=0.05, angle_rad=math.radians(6.0))
+    )
+    coarse_min_m: float = 1.0
+    park_spots: int = 3
     speed_scale: float = 1.0
     joint_velocity: float = 0.8
     base_speed: float = 0.6
@@ -103,9 +114,12 @@ class MoveStat:
 
 @dataclass(frozen=True)
 class ScheduleResult:
+    """The schedule, how every move was found, and the park moves replaced by waiting."""
+
     schedule: Schedule
     moves: tuple[MoveStat, ...]
     motion_s: float
+    waits: tuple[str, ...] = ()
 
     @property
     def move_ms_median(self) -> float:
@@ -267,6 +281,10 @@ class Scheduler:
             if self.p.clearance_m > 0
             else None
         )
+        self.spot_of: dict[int, int] = {}
+        self.stranded: dict[int, tuple[str, ExcludeKey | None]] = {}
+        self.waits: list[str] = []
+        self.attempts = 0
 
     # -- validity and paths -----------------------------------------------------------------
 
@@ -345,8 +363,38 @@ class Scheduler:
         exclude: ExcludeKey | None = None,
         fine: bool = False,
     ) -> None:
-        """Append a Move of `robot` to `goal` (8-vector) and update the state, or raise."""
+        """Append a Move of `robot` to `goal` (8-vector) and update the state, or raise.
+
+        When no path is found and robots wait in place (stranded), they are parked first and the
+        move is planned again; a stranded robot that cannot leave raises its own park's error."""
+        stuck = self.stranded.pop(robot, None)
+        self.spot_of.pop(robot, None)
+        try:
+            self._plan_once(cell, robot, goal, name, ignore, exclude, fine)
+        except MotionPlanningError as exc:
+            if stuck is not None:
+                raise MotionPlanningError(
+                    f"{exc}; robot {robot} waited there since '{stuck[0]}' found no path",
+                    stuck[0],
+                    stuck[1],
+                ) from exc
+            if not self.stranded:
+                raise
+            for other in sorted(self.stranded):
+                park_name, park_exclude = self.stranded[other]
+                if not self._park_somewhere(cell, other, park_name):
+                    raise MotionPlanningError(
+                        f"no path for move '{park_name}' (robot {other} waits where it blocks "
+                        f"'{name}'): {exc}",
+                        park_name,
+                        park_exclude,
+                    ) from exc
+                del self.stranded[other]
+            self._plan_once(cell, robot, goal, name, ignore, exclude, fine)
+
+    def _plan_once(self, cell, robot, goal, name, ignore, exclude, fine) -> None:
         clock = time.perf_counter()
+        self.attempts += 1
         start = cell.q[robot].copy()
         goal = np.array(goal, dtype=float)
         goal[2] = start[2] + float(wrap_angle(goal[2] - start[2]))
@@ -361,32 +409,50 @@ class Scheduler:
                 method = "straight" if k == 0 else "dog-leg"
                 break
         if waypoints is None:
-            q0 = np.clip(start, self.bounds.low, self.bounds.high)
-            q1 = np.clip(goal, self.bounds.low, self.bounds.high)
-            q0[2], q1[2] = wrap_angle(start[2]), wrap_angle(goal[2])
+            waypoints = self._rrt(cell, robot, start, goal, valid, res, name, ignore, exclude)
+            method = "rrt-connect"
+        checks = self.checker.counts["motion"] - counter
+        self._append_move(cell, robot, waypoints, name, method, time.perf_counter() - clock, checks)
+
+    def _rrt(self, cell, robot, start, goal, valid, res, name, ignore, exclude) -> np.ndarray:
+        """RRT-Connect waypoints from start to goal at resolution `res`. A long move is planned
+        at the coarse resolution first (fewer checks per edge) and kept when its path, checked
+        again at `res`, is valid; otherwise it is planned at `res`."""
+        q0 = np.clip(start, self.bounds.low, self.bounds.high)
+        q1 = np.clip(goal, self.bounds.low, self.bounds.high)
+        q0[2], q1[2] = wrap_angle(start[2]), wrap_angle(goal[2])
+        seed = (self.seed + self.moves + 7919 * (self.attempts - 1)) % (2**32 - 2)
+        coarse = self.p.coarse_resolution
+        long = float(np.linalg.norm(goal[:2] - start[:2])) >= self.p.coarse_min_m
+        tries = [coarse, res] if coarse is not None and long and res is self.p.resolution else [res]
+        result = None
+        for k, r in enumerate(tries):
             result = plan_motion(
                 q0,
                 q1,
                 valid,
                 self.bounds,
                 time_limit=self.p.rrt_time_s,
-                seed=(self.seed + self.moves) % (2**32 - 2),
-                resolution=res,
+                seed=seed,
+                resolution=r,
                 try_direct=False,
             )
             if not result.found:
-                raise MotionPlanningError(
-                    f"no path for move '{name}' (robot {robot}): {result.reason}"
-                    + self._explain(cell, robot, ignore, start, goal),
-                    name,
-                    exclude,
-                )
+                break
             waypoints = np.array(result.waypoints)
             waypoints[:, 2] += start[2] - waypoints[0, 2]
             waypoints[0] = start
-            method = "rrt-connect"
-        checks = self.checker.counts["motion"] - counter
-        self._append_move(cell, robot, waypoints, name, method, time.perf_counter() - clock, checks)
+            if k == len(tries) - 1:
+                return waypoints
+            checked = self._polyline_valid(list(waypoints), valid, res)
+            if checked is not None:
+                return checked
+        raise MotionPlanningError(
+            f"no path for move '{name}' (robot {robot}): {result.reason}"
+            + self._explain(cell, robot, ignore, start, goal),
+            name,
+            exclude,
+        )
 
     def _explain(self, cell: _Cell, robot: int, ignore, start, goal) -> str:
         others = [cell.q[j] for j in range(len(cell.q)) if j != robot]
@@ -482,12 +548,22 @@ class Scheduler:
                     return option
         return None
 
-    def backed_off(self, cell: _Cell, robot: int, q: np.ndarray, ignore=()) -> np.ndarray | None:
-        """A valid q with the TCP backed off along its approach (z) axis, base unchanged."""
+    def backed_off(
+        self, cell: _Cell, robot: int, q: np.ndarray, ignore=(), tilt: bool = False
+    ) -> np.ndarray | None:
+        """A valid q with the TCP backed off along its approach (z) axis, base unchanged. With
+        `tilt`, also tilted about the closing (y) axis, which keeps a thin part between the
+        fingers (for an arm at a joint limit that cannot back off square)."""
         d = self.p.approach_m
         offsets = [
             (lambda t, s=s: t @ Pose((0.0, 0.0, -s))) for s in (d, 0.6 * d, 0.3 * d, 1.5 * d)
         ]
+        if tilt:
+            offsets += [
+                (lambda t, s=s, a=a: t @ Pose((0.0, 0.0, -s), axis_angle_quat((0, 1, 0), a)))
+                for s in (d, 0.6 * d)
+                for a in np.radians((15.0, -15.0, 30.0, -30.0))
+            ]
         return self.clear_pose(cell, robot, q, offsets, ignore)
 
     # -- events -------------------------------------------------------------------------------
@@ -501,11 +577,87 @@ class Scheduler:
             cell, robot, q_goal, f"{name}: approach", ignore=(part,), exclude=exclude
         )
 
-    def retreat_and_park(self, cell, robot, released: str, name: str) -> None:
-        back = self.backed_off(cell, robot, cell.q[robot], ignore=(released,))
+    def retreat_and_park(self, cell, robot, released: str, name: str, exclude=None) -> None:
+        """Back the gripper off the part it let go of, then park (see `park`). A gripper that
+        cannot get off the part at all would be in the way of whoever moves the assembly next:
+        that raises at once, naming the configuration it let go at."""
+        back = self.backed_off(cell, robot, cell.q[robot], ignore=(released,), tilt=True)
         if back is not None:
-            self.straight_tcp_move(cell, robot, back, f"{name}: retreat", ignore=(released,))
-        self.plan_move(cell, robot, self.parking[robot], f"{name}: park")
+            self.straight_tcp_move(
+                cell, robot, back, f"{name}: retreat", ignore=(released,), exclude=exclude
+            )
+        elif not self.base_retreat(cell, robot, released, f"{name}: retreat"):
+            raise MotionPlanningError(
+                f"no path for move '{name}: retreat' (robot {robot}): the gripper cannot back "
+                f"off {released!r}, by the arm or by the base",
+                f"{name}: retreat",
+                exclude,
+            )
+        self.park(cell, robot, f"{name}: park", exclude)
+
+    def base_retreat(self, cell: _Cell, robot: int, released: str, name: str) -> bool:
+        """Move the whole robot off the released part, arm unchanged (for grasps the arm cannot
+        back off from at a fixed base): back along a horizontal approach, or along the part's
+        edge (the TCP x axis) after a top-down grasp; whether a retreat was found."""
+        clock = time.perf_counter()
+        q = cell.q[robot].copy()
+        rotation = world_T_tcp(q).rotation
+        approach = rotation[:2, 2]
+        if float(np.linalg.norm(approach)) >= 0.5:
+            options = [(-approach, s * self.p.approach_m) for s in (1.0, 1.5, 2.5)]
+        else:
+            edge = rotation[:2, 0]
+            options = [(e, s) for s in (0.1, 0.2, 0.3) for e in (edge, -edge)]
+        counter = self.checker.counts["motion"]
+        valid = self._validity(cell, robot)
+        path_valid = self._validity(cell, robot, ignore=(released,))
+        for direction, s in options:
+            goal = q.copy()
+            goal[:2] += direction / max(float(np.linalg.norm(direction)), 1e-9) * s
+            if not valid(goal):
+                continue
+            waypoints = self._polyline_valid([q, goal], path_valid, self.p.fine_resolution)
+            if waypoints is not None:
+                checks = self.checker.counts["motion"] - counter
+                elapsed = time.perf_counter() - clock
+                self._append_move(cell, robot, waypoints, name, "cartesian", elapsed, checks)
+                return True
+        return False
+
+    def free_spots(self, cell: _Cell, robot: int) -> list[int]:
+        """Parking spots nobody is parked at: the robot's own first, then nearest first."""
+        taken = {s for r, s in self.spot_of.items() if r != robot}
+        spots = [s for s in range(len(self.parking)) if s not in taken]
+        here = cell.q[robot][:2]
+        return sorted(
+            spots,
+            key=lambda s: (s != robot, float(np.hypot(*(self.parking[s, :2] - here)))),
+        )
+
+    def _park_somewhere(self, cell: _Cell, robot: int, name: str) -> bool:
+        """Move `robot` to one of the first `park_spots` free spots; whether it got to one.
+        A carrying robot keeps its arm as it is, an empty one tucks it at home."""
+        carrying = robot in cell.held
+        for spot in self.free_spots(cell, robot)[: self.p.park_spots]:
+            goal = self.parking[spot].copy()
+            if carrying:
+                goal[3:] = cell.q[robot][3:]
+            try:
+                self._plan_once(cell, robot, goal, name, (), None, False)
+            except MotionPlanningError:
+                continue
+            self.spot_of[robot] = spot
+            return True
+        return False
+
+    def park(self, cell: _Cell, robot: int, name: str, exclude=None) -> None:
+        """Park at the robot's spot or another free one; else wait in place (stranded) until
+        it is in the way of a later move."""
+        self.stranded.pop(robot, None)
+        self.spot_of.pop(robot, None)
+        if not self._park_somewhere(cell, robot, name):
+            self.stranded[robot] = (name, exclude)
+            self.waits.append(name)
 
     def pick(self, cell: _Cell, e: Pick) -> None:
         op = self.task.sequence[e.op]
@@ -593,8 +745,9 @@ class Scheduler:
                 )
                 released.append((m.robot, part))
         cell.take(e.keeper, grip, output_parts)
+        config_of = {m.robot: exclude_key_variable(m.variable, m.holding.config) for m in order}
         for robot, part in released:
-            self.retreat_and_park(cell, robot, part, f"{op.name}: robot {robot}")
+            self.retreat_and_park(cell, robot, part, f"{op.name}: robot {robot}", config_of[robot])
 
     def handoff(self, cell: _Cell, e: Pass) -> None:
         name = f"hand-off {e.step} of {e.assembly}"
@@ -624,13 +777,25 @@ class Scheduler:
         self.steps.append(
             Handoff(e.giver, given, e.taker, part, f"{name}: robots swap", gripper_T_part)
         )
-        self.retreat_and_park(cell, e.giver, given, f"{name}: giver robot {e.giver}")
-        wait = np.r_[self.parking[e.taker][:3], cell.q[e.taker][3:]]
-        self.plan_move(cell, e.taker, wait, f"{name}: taker robot {e.taker} waits aside")
+        self.retreat_and_park(
+            cell,
+            e.giver,
+            given,
+            f"{name}: giver robot {e.giver}",
+            exclude_key_handoff(e.assembly, e.giver_holding.config),
+        )
+        self.park(
+            cell,
+            e.taker,
+            f"{name}: taker robot {e.taker} waits aside",
+            exclude_key_handoff(e.assembly, e.taker_holding.config),
+        )
 
     def build(self, allocation: Allocation) -> ScheduleResult:
         clock = time.perf_counter()
-        self.steps, self.stats, self.moves = [], [], 0
+        self.steps, self.stats, self.moves, self.attempts = [], [], 0, 0
+        self.spot_of = {r: r for r in range(len(self.parking))}
+        self.stranded, self.waits = {}, []
         cell = _Cell(self.task, self.parking)
         for e in allocation.events:
             if isinstance(e, Pick):
@@ -640,7 +805,8 @@ class Scheduler:
             else:
                 self.handoff(cell, e)
         schedule = Schedule(self.parking, tuple(self.steps))
-        return ScheduleResult(schedule, tuple(self.stats), time.perf_counter() - clock)
+        elapsed = time.perf_counter() - clock
+        return ScheduleResult(schedule, tuple(self.stats), elapsed, tuple(self.waits))
 
 
 def build_schedule(

@@ -1,20 +1,34 @@
 """The chair tasks of the paper (section 6.1, Fig. 5a): "chair" and "simple-chair".
 
 Geometry (goal frame at the seat centre, x forward, y left, z up; panels 12 mm foam board, each
-with a 16 mm grasping peg on its outer face, see models/parts/):
+with a 16 mm x 50 mm grasping peg on its outer face, see models/parts/):
 
-- seat 240 x 240 mm, horizontal, peg up at its centre;
-- left/right sides 280 x 240 mm, vertical, flanking the seat, pegs pointing outward (+-y);
-- back 240 x 200 mm, vertical, behind the seat rising 194 mm above it, peg pointing back (-x);
-- fasteners (cleats, 50 x 50 mm with a peg) pressed on the sides' outer faces: fastener1 right
-  front-low, fastener2 right front-high, fastener3 left front-low, fastener4 left back-high.
+- seat 240 x 240 mm, horizontal at SEAT_HEIGHT = 0.10 m, peg up 60 mm behind its front edge;
+- left/right sides 280 x 240 mm, vertical, flanking the seat with 1 mm gaps, raised SIDE_RISE =
+  0.08 m above it (0.06 to 0.30 m above the floor), pegs pointing outward (+-y) at 0.18 m;
+- back 240 x 200 mm, vertical, behind the seat from its underside up, peg pointing back (-x) at
+  0.19 m;
+- fasteners: angle brackets 120 mm long (models/parts/fastener.xml): the web's face pressed onto
+  a side's outer face (1 mm gap), the 60 mm foot sticking out below it with two pegs up, 90 mm
+  apart; fastener1 right front, fastener2 right back, fastener3 left front, fastener4 left back,
+  all 0.03 m below the seat centre (feet 0.064 m above the floor, so the brackets' 120 mm fit
+  side by side along a 280 mm side).
 
-Operations (seat at 0.20 m so the sides' pegs are held with side grasps at 0.14 to 0.26 m and
-the seat's peg top-down at 0.24 m):
+Why these heights (the floor pickup is top-down on a peg, the only grasp that clears the floor,
+and a part's grasp is rigid, so that grasp must still be usable at the operation): the seat's peg
+is then top-down at 0.14 m TCP height, within the top-down reach (about 0.28 m from the joint-1
+axis at 0.14 m, nothing above about 0.20 m) while the chassis stays clear of the seat; the brackets'
+pegs are top-down at 0.11 m; the sides' and back's pegs turn horizontal at 0.18 to 0.19 m. The
+brackets' robots reach from above, so they do not line up beside the robot holding the side by
+its peg (two horizontal approaches from the same side need bases 0.36 m apart). Two grippers
+fit on one bracket (either peg, the foot's free edge, the web's rim and ends): hand-offs work.
 
-1. side_back: right_side + back + fastener1 -> right_frame   (robots right, behind, in front)
-2. add_seat: right_frame + seat + fastener2 -> seat_frame   (seat from its free left or front)
-3. add_left: seat_frame + left_side + fastener3 (+ fastener4) -> chair   (4 robots in "chair")
+Operations:
+
+1. side_back: right_side + back + fastener1 -> right_frame   (robots right, behind, front-right)
+2. add_seat: right_frame + seat + fastener2 -> seat_frame   (seat from its front)
+3. add_left: seat_frame + left_side + fastener3 (+ fastener4) -> chair   (4 robots in "chair",
+   the two left brackets side by side below the left side's peg)
 
 "chair": 8 parts, 11 operations, team 5; "simple-chair" drops fastener4: 7 parts, 10
 operations, the last with 3 robots, team 4. Parts lie on their faces, pegs up, 1.2 m apart,
@@ -32,7 +46,8 @@ from scenarios.parts_library import load_part_kind
 from scenarios.poses import Pose, rpy_to_quat
 from scenarios.task import Operation, Task
 
-SEAT_HEIGHT = 0.20
+SEAT_HEIGHT = 0.10
+SIDE_RISE = 0.08
 GAP = 0.001
 CELL = (8.0, 8.0)
 SITES = {"side_back": (-1.2, 1.0), "add_seat": (1.2, 1.0), "add_left": (0.0, -1.2)}
@@ -40,15 +55,16 @@ HANDOFF = Pose((0.0, 0.0, 0.30))
 
 _RIGHT = rpy_to_quat(math.pi / 2, 0.0, 0.0)
 _LEFT = rpy_to_quat(-math.pi / 2, 0.0, 0.0)
+_TURNED = rpy_to_quat(0.0, 0.0, math.pi)
 _BACK = Pose.from_matrix(
     np.array([[0.0, 0.0, -1.0, 0.0], [-1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0, 0, 0, 1]])
 ).quat
 
 FASTENER_SITES = {
-    "fastener1": ("right", 0.10, -0.06),
-    "fastener2": ("right", 0.10, 0.06),
-    "fastener3": ("left", 0.10, -0.06),
-    "fastener4": ("left", -0.10, 0.06),
+    "fastener1": ("right", 0.07, -0.03),
+    "fastener2": ("right", -0.07, -0.03),
+    "fastener3": ("left", 0.07, -0.03),
+    "fastener4": ("left", -0.07, -0.03),
 }
 
 
@@ -64,22 +80,25 @@ def chair_task(fasteners: int = 4) -> Task:
     back_t = float(back.geoms[0].size[2])
     back_x = -(seat_half + GAP + back_t)
     back_z = float(back.geoms[0].size[1]) - float(seat.geoms[0].size[2])
-    fastener_y = side_y + t_side + GAP + float(fastener.geoms[0].size[2])
+    web = fastener.geoms[1]
+    fastener_y = side_y + t_side + GAP + float(web.part_T_geom.pos[1] + web.size[1])
 
     names = ["right_side", "back", "fastener1", "seat", "fastener2", "left_side", "fastener3"]
     if fasteners == 4:
         names.append("fastener4")
     goal = {
         "seat": Pose((0.0, 0.0, 0.0)),
-        "right_side": Pose((0.0, -side_y, 0.0), _RIGHT),
-        "left_side": Pose((0.0, side_y, 0.0), _LEFT),
+        "right_side": Pose((0.0, -side_y, SIDE_RISE), _RIGHT),
+        "left_side": Pose((0.0, side_y, SIDE_RISE), _LEFT),
         "back": Pose((back_x, 0.0, back_z), _BACK),
     }
     for name in names:
         if name.startswith("fastener"):
             which, x, z = FASTENER_SITES[name]
             sign = 1.0 if which == "left" else -1.0
-            goal[name] = Pose((x, sign * fastener_y, z), _LEFT if which == "left" else _RIGHT)
+            goal[name] = Pose(
+                (x, sign * fastener_y, z), _TURNED if which == "left" else (1, 0, 0, 0)
+            )
 
     keepout = [around(x, y, 1.0, 1.0) for x, y in SITES.values()]
     keepout.append(around(*HANDOFF.pos[:2], 0.7, 0.7))

@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
+import json
+import math
 import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from scenarios.errors import CellError, InputError
+from scenarios.errors import CellError, InfeasibleError, InputError
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -118,12 +121,142 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from scripts.report import planning_report
 
     start = time.monotonic()
+    _check_report_path(args.report)
+    if Path(args.out).is_dir():
+        raise InputError(f"--out {args.out} is a folder, not a file")
     task, result = plan_from_args(args)
     save_plan(result.plan, args.out)
     if args.report:
         report = planning_report(task, result, robots=task.robots, total_s=time.monotonic() - start)
         write_json_atomic(args.report, report)
     return EXIT_OK
+
+
+def _video_writer(path: str | None):
+    """The VideoWriter for --video, checked before any work starts (bad suffix: exit 2)."""
+    if path is None:
+        return contextlib.nullcontext(None)
+    from cell.render import VIDEO_SUFFIXES, VideoWriter
+
+    if Path(path).suffix.lower() not in VIDEO_SUFFIXES:
+        raise InputError(f"--video {path} must end in {' or '.join(VIDEO_SUFFIXES)}")
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    return VideoWriter(path)
+
+
+def _check_report_path(path: str | None) -> None:
+    if path is not None and Path(path).is_dir():
+        raise InputError(f"--report {path} is a folder, not a file")
+
+
+def _finish_run(args, task, report: dict, execution, video_path) -> int:
+    from planners.plan import write_json_atomic
+
+    report["execution"] = _json_safe(execution.report())
+    report["video"] = str(video_path) if video_path and Path(video_path).exists() else None
+    if args.report:
+        write_json_atomic(args.report, report)
+    verdict = "succeeded" if execution.success else "FAILED"
+    _say(
+        args,
+        f"execution {verdict}: {execution.steps}/{execution.steps_total} steps, max error "
+        f"{execution.max_position_error_m * 1000:.2f} mm / {execution.max_angle_error_deg:.2f} deg,"
+        f" {execution.dropped_parts} dropped, {execution.robot_contacts} robot contacts"
+        + (f"; {execution.failure}" if execution.failure else ""),
+    )
+    return EXIT_OK if execution.success else EXIT_FAILED
+
+
+def _json_safe(value):
+    """NaN and infinities become null: the report stays valid JSON."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    return value
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from planners.domains import DomainCache, DomainParams
+    from planners.execution import CellSession, run_task
+    from scripts.report import planning_report
+
+    start = time.monotonic()
+    _check_report_path(args.report)
+    task = _task_with_team(args)
+    _say(args, f"task {task.name}: {len(task.sequence)} operations, team of {task.robots}")
+    with _video_writer(args.video) as video:
+        session = CellSession(task)
+        result = run_task(
+            task,
+            planner=args.planner,
+            seed=args.seed,
+            time_limit=args.time_limit,
+            patience=args.patience,
+            session=session,
+            cache=DomainCache(Path(args.cache_dir) if args.cache_dir else None),
+            params=DomainParams(base_samples=args.base_samples),
+            video=video,
+            progress=None if args.quiet else lambda m: _say(args, m),
+        )
+    if result.planning is None:
+        raise InfeasibleError(result.execution.failure or "planning failed")
+    report = planning_report(
+        task, result.planning, robots=task.robots, total_s=time.monotonic() - start
+    )
+    report["timings"].update(
+        planning_s=result.planning_s, motion_s=result.motion_s, execution_s=result.execution_s
+    )
+    report["replans"] = result.replans
+    return _finish_run(args, task, report, result.execution, args.video)
+
+
+def cmd_execute(args: argparse.Namespace) -> int:
+    from planners.execution import CellSession, execute_plan
+    from planners.plan import load_plan
+
+    start = time.monotonic()
+    _check_report_path(args.report)
+    try:
+        header = json.loads(Path(args.plan).read_text())
+        task_spec = args.task or header["task"]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise InputError(f"{args.plan}: cannot read plan ({exc})") from None
+    task = resolve_task(task_spec)
+    plan = load_plan(args.plan, task)
+    _say(args, f"plan for {task.name}: {plan.regrasps} regrasps, {plan.handoffs} hand-offs")
+    with _video_writer(args.video) as video:
+        execution = execute_plan(task, plan, seed=plan.seed, video=video, session=CellSession(task))
+    report = {
+        "task": task.name,
+        "planner": plan.planner,
+        "seed": plan.seed,
+        "robots": task.robots,
+        "operations": len(task.sequence),
+        "variables": len(plan.values),
+        "transfers_total": len(plan.links),
+        "transfers_solved": len(plan.links) - plan.regrasps,
+        "regrasps": plan.regrasps,
+        "handoffs": plan.handoffs,
+        "domain_sizes": {},
+        "timings": {
+            "domains_s": None,
+            "first_solution_s": None,
+            "best_solution_s": None,
+            "algorithm1_s": None,
+            "regrasp_s": None,
+            "planning_s": None,
+            "motion_s": execution.motion_s,
+            "execution_s": execution.execution_s,
+            "total_s": time.monotonic() - start,
+        },
+        "profile": [],
+        "collision_checks": 0,
+        "plan": str(args.plan),
+    }
+    return _finish_run(args, task, report, execution, args.video)
 
 
 def _nonnegative_float(text: str) -> float:
@@ -201,7 +334,6 @@ def _limit(value: float | None) -> float | None:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    import json
 
     which = args.experiment
     if which == "collisions":
@@ -213,6 +345,21 @@ def cmd_bench(args: argparse.Namespace) -> int:
             f"robot-robot checks: ours {result['ours_checks_per_s']:.0f}/s, raw mj_collision "
             f"{result['raw_checks_per_s']:.0f}/s, ratio {result['ratio']:.2f} (goal >= 0.5)"
         )
+        return EXIT_OK
+    if which == "planners":
+        from scripts.bench_planners import bench_planners, format_planners
+
+        result = bench_planners(
+            args.task,
+            runs=args.runs or 10,
+            naive_limit=args.time_limit if args.time_limit else 300.0,
+            patience=args.patience,
+        )
+        print(format_planners(result), end="")
+        if args.out_dir:
+            from planners.plan import write_json_atomic
+
+            write_json_atomic(Path(args.out_dir) / f"planners-{args.task}.json", result)
         return EXIT_OK
     if which == "motion":
         from scripts.bench_motion import bench_motion
@@ -256,7 +403,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 def _add_bench_parser(sub) -> None:
     p = sub.add_parser("bench", help="benchmarks and the paper's experiments")
-    p.add_argument("experiment", choices=("table1", "table2", "profile", "collisions", "motion"))
+    experiments = ("table1", "table2", "profile", "planners", "collisions", "motion")
+    p.add_argument("experiment", choices=experiments)
     p.add_argument("--runs", type=_positive_int, default=None, help="runs per row")
     p.add_argument(
         "--time-limit",
@@ -303,6 +451,21 @@ def build_parser() -> argparse.ArgumentParser:
     _add_planning_options(p)
     p.add_argument("--out", required=True, metavar="PLAN.json")
     p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("run", help="plan, schedule, execute in physics, report")
+    _add_planning_options(p)
+    p.add_argument("--video", default=None, metavar="FILE.mp4|.gif")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("execute", help="execute a saved plan in physics")
+    p.add_argument("plan", metavar="PLAN.json")
+    p.add_argument(
+        "--task", default=None, help="task file the plan was made for (default: its name)"
+    )
+    p.add_argument("--video", default=None, metavar="FILE.mp4|.gif")
+    p.add_argument("--report", default=None, metavar="R.json")
+    p.add_argument("--quiet", action="store_true")
+    p.set_defaults(func=cmd_execute)
 
     _add_bench_parser(sub)
     return parser

@@ -1,13 +1,19 @@
 <mujoco model="fastener">
-  <!-- Fastener (cleat): 50 x 50 x 12 mm base plate pressed onto a panel, peg outward. -->
-  <!-- Part frame at the plate centre; the grasping peg (16 mm diameter, 50 mm long) stands on
-       the +z face, so the part lies on its -z face with the peg up, to be picked from above.
-       Uniform density (kg/m^3) on every geom: scenarios.parts_library derives mass and centre
-       of mass from it. -->
+  <!-- Fastener: an angle bracket (cleat) 120 mm long, 12 mm foam-core board (150 kg/m^3). -->
+  <!-- Part frame at the centre of the foot (120 x 60 x 12 mm, lying on the floor on its -z face).
+       The web (120 x 12 x 40 mm) stands on the foot's +y edge: in the goal its +y face is pressed
+       onto a chair side's outer face, the foot sticking out horizontally below it. Two grasping
+       pegs (16 mm diameter, 50 mm long) stand on the foot 90 mm apart, 30 mm clear of the web, so
+       a gripper fits around either peg from above, on the floor and on the chair alike, and two
+       grippers can hold the bracket at once for a hand-off. The web's top edge is a rim that can
+       be picked from above on the floor. Uniform density (kg/m^3) on every geom:
+       scenarios.parts_library derives mass and centre of mass from it. -->
   <worldbody>
     <body name="fastener">
-      <geom name="fastener_plate" type="box" size="0.025 0.025 0.006" pos="0 0 0" density="150" rgba="0.55 0.55 0.60 1"/>
-      <geom name="fastener_peg" type="cylinder" size="0.008 0.025" pos="0 0 0.031" density="150" rgba="0.55 0.55 0.60 1"/>
+      <geom name="fastener_foot" type="box" size="0.06 0.03 0.006" pos="0 0 0" density="150" rgba="0.55 0.55 0.60 1"/>
+      <geom name="fastener_web" type="box" size="0.06 0.006 0.02" pos="0 0.024 0.026" density="150" rgba="0.55 0.55 0.60 1"/>
+      <geom name="fastener_peg_front" type="cylinder" size="0.008 0.025" pos="0.045 -0.012 0.031" density="150" rgba="0.55 0.55 0.60 1"/>
+      <geom name="fastener_peg_back" type="cylinder" size="0.008 0.025" pos="-0.045 -0.012 0.031" density="150" rgba="0.55 0.55 0.60 1"/>
     </body>
   </worldbody>
 </mujoco>
