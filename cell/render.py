@@ -38,6 +38,30 @@ def overview_camera(cell_size=(6.0, 6.0), lookat_z: float = 0.2) -> mujoco.MjvCa
     return cam
 
 
+def work_area_camera(points, lookat_z: float = 0.2, margin: float = 0.8) -> mujoco.MjvCamera:
+    """A free camera framing the given world points (x, y[, z]) seen from -y, 50 degrees down.
+
+    Frames the work (operation sites, parts, hand-off place) rather than the whole cell, whose
+    parking edge would make robots a few pixels tall.
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, np.shape(points)[-1])[:, :2]
+    if pts.size == 0 or not np.all(np.isfinite(pts)):
+        raise InputError("work_area_camera needs at least one finite point")
+    low, high = pts.min(axis=0) - margin, pts.max(axis=0) + margin
+    centre = (low + high) / 2
+    cam = mujoco.MjvCamera()
+    cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+    cam.lookat[:] = (centre[0], centre[1], lookat_z)
+    cam.distance = WORK_AREA_DISTANCE_PER_M * float(max(high - low))
+    cam.azimuth = OVERVIEW_AZIMUTH_DEG
+    cam.elevation = WORK_AREA_ELEVATION_DEG
+    return cam
+
+
+WORK_AREA_DISTANCE_PER_M = 1.15
+WORK_AREA_ELEVATION_DEG = -50.0
+
+
 def _camera(world: World, camera) -> mujoco.MjvCamera | int:
     if camera is None:
         return overview_camera(world.cell_size)
@@ -56,20 +80,23 @@ def _camera(world: World, camera) -> mujoco.MjvCamera | int:
 class Renderer:
     """An offscreen renderer for one World; use as a context manager or call close()."""
 
-    def __init__(self, world: World, width: int = 640, height: int = 480):
+    def __init__(self, world: World, width: int = 640, height: int = 480, camera=None):
         limit = (world.model.vis.global_.offwidth, world.model.vis.global_.offheight)
         if not (0 < width <= limit[0] and 0 < height <= limit[1]):
             raise InputError(
                 f"frame size {width}x{height} must be within 1x1..{limit[0]}x{limit[1]}"
             )
         self._world = world
+        self._default = _camera(world, camera)
         self._renderer = mujoco.Renderer(world.model, height=height, width=width)
 
     def frame(self, camera=None) -> np.ndarray:
-        """An RGB frame (height, width, 3) uint8 of the world's current state."""
+        """An RGB frame (height, width, 3) uint8 of the world's current state; `camera`
+        overrides the renderer's own (the overview unless one was given)."""
         if self._renderer is None:
             raise InputError("this renderer is closed")
-        self._renderer.update_scene(self._world.data, camera=_camera(self._world, camera))
+        view = self._default if camera is None else _camera(self._world, camera)
+        self._renderer.update_scene(self._world.data, camera=view)
         return self._renderer.render().copy()
 
     def close(self) -> None:

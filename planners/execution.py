@@ -8,14 +8,17 @@ at most, through `ExcludingDomainCache`, a `DomainCache` that filters the domain
 
 from __future__ import annotations
 
+import math
+import os
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from cell.collision import CollisionChecker
 from cell.execute import ExecutionParams, ExecutionRecord, execute_schedule
+from cell.schedule import Fasten, Grasp, Handoff, Release
 from cell.success import judge, pose_errors
 from cell.world import World
 from planners.allocation import Allocation, allocate
@@ -29,10 +32,13 @@ from planners.scheduling import (
     ScheduleResult,
     build_schedule,
 )
-from scenarios.errors import InfeasibleError
+from scenarios.errors import InfeasibleError, InputError
 from scenarios.task import Task
 
 DEFAULT_REPLANS = 3
+VIDEO_FPS = 30.0
+VIEWER_FPS = 60.0
+FINAL_SETTLE_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -175,21 +181,109 @@ def prepare(
     return allocation, sched
 
 
-def frame_callback(video, renderer_factory=None) -> Callable[[World], None] | None:
+def expected_sim_s(schedule, params: ExecutionParams) -> float:
+    """Simulated seconds a schedule takes: its motions, every grip, the final settle."""
+    grips = sum(
+        2 if isinstance(s, Handoff) else 1
+        for s in schedule.steps
+        if isinstance(s, Grasp | Release | Fasten | Handoff)
+    )
+    return schedule.motion_duration + grips * params.grip_s + FINAL_SETTLE_S
+
+
+def frame_every(
+    timestep: float,
+    fps: float = VIDEO_FPS,
+    speedup: float = 1.0,
+    max_video_s: float | None = None,
+    sim_s: float = 0.0,
+) -> int:
+    """Physics steps between frames: `fps` frames per simulated second divided by `speedup`,
+    fewer still when the video of `sim_s` simulated seconds would outlast `max_video_s`."""
+    for name, value in (("speedup", speedup), ("fps", fps)):
+        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+            raise InputError(f"{name} must be a positive number, got {value!r}")
+    every = max(1, round(speedup / (fps * timestep)))
+    if max_video_s is not None:
+        if not (isinstance(max_video_s, int | float) and max_video_s > 0):
+            raise InputError(f"max_video_s must be a positive number, got {max_video_s!r}")
+        every = max(every, math.ceil(sim_s / (max_video_s * fps * timestep)))
+    return every
+
+
+def open_viewer(world: World):
+    """A passive MuJoCo viewer on the world (needs a display)."""
+    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        raise InputError("--viewer needs a display: DISPLAY is not set")
+    import mujoco.viewer
+
+    return mujoco.viewer.launch_passive(world.model, world.data)
+
+
+class FrameSink:
+    """The physics frame callback: renders into `video` with one reused renderer and/or syncs
+    a passive `viewer`, paced to `speedup` x real time; close() releases the renderer."""
+
+    def __init__(self, video=None, viewer=None, speedup: float = 1.0, renderer_factory=None):
+        self.video, self.viewer, self.speedup = video, viewer, float(speedup)
+        self.renderer = None
+        self.renderer_factory = renderer_factory
+        self.frames = 0
+        self._clock = None
+
+    def __call__(self, world: World) -> None:
+        if self.video is not None:
+            if self.renderer is None:
+                from cell.render import Renderer
+
+                self.renderer = (self.renderer_factory or Renderer)(world)
+            self.video.append(self.renderer.frame())
+        if self.viewer is not None and self.viewer.is_running():
+            now = time.perf_counter()
+            if self._clock is None:
+                self._clock = (now, world.data.time)
+            ahead = (world.data.time - self._clock[1]) / self.speedup - (now - self._clock[0])
+            if ahead > 0:
+                time.sleep(ahead)
+            self.viewer.sync()
+        self.frames += 1
+
+    def close(self) -> None:
+        if self.renderer is not None:
+            self.renderer.close()
+            self.renderer = None
+
+
+def frame_callback(video, renderer_factory=None) -> FrameSink | None:
     """A physics frame callback appending rendered frames to `video` (cell.render.VideoWriter)."""
     if video is None:
         return None
-    from cell.render import Renderer
+    return FrameSink(video, renderer_factory=renderer_factory)
 
-    state: dict = {}
 
-    def frame(world: World) -> None:
-        if "renderer" not in state:
-            state["renderer"] = (renderer_factory or Renderer)(world)
-        video.append(state["renderer"].frame())
-
-    frame.close = lambda: state["renderer"].close() if "renderer" in state else None
-    return frame
+def run_physics(world, sched, params, frame, video, viewer, speedup, max_video_s):
+    """execute_schedule with the video/viewer frame sink set up and closed around it."""
+    params = params or ExecutionParams()
+    handle = open_viewer(world) if viewer is True else viewer or None
+    sink = frame
+    if sink is None and (video is not None or handle is not None):
+        fps = getattr(video, "fps", VIDEO_FPS) if video is not None else VIEWER_FPS
+        every = frame_every(
+            world.model.opt.timestep,
+            fps,
+            speedup,
+            max_video_s if video is not None else None,
+            expected_sim_s(sched.schedule, params),
+        )
+        params = replace(params, frame_every=every)
+        sink = FrameSink(video, handle, speedup)
+    try:
+        return execute_schedule(world, sched.schedule, params, sink)
+    finally:
+        if sink is not None and hasattr(sink, "close"):
+            sink.close()
+        if viewer is True and handle is not None:
+            handle.close()
 
 
 def execute_plan(
@@ -202,25 +296,30 @@ def execute_plan(
     schedule_params: ScheduleParams | None = None,
     execution_params: ExecutionParams | None = None,
     frame: Callable[[World], None] | None = None,
+    viewer=False,
+    speedup: float = 1.0,
+    max_video_s: float | None = None,
 ) -> ExecutionResult:
     """Allocate robots, plan every move, run the schedule in physics and judge the result.
 
-    `video` (a cell.render.VideoWriter) gets a frame every `execution_params.frame_every`
-    physics steps; `frame` is a custom per-frame callback instead. Planning failures before
-    physics are reported as an unsuccessful result with the failure named.
+    `video` (a cell.render.VideoWriter) gets frames at its fps of simulated time divided by
+    `speedup` (one renderer, reused, closed at the end), fewer when the video would outlast
+    `max_video_s`; `viewer=True` shows the run in a passive MuJoCo viewer (InputError without a
+    display), paced to `speedup` x real time; `frame` is a custom callback instead (every
+    `execution_params.frame_every` steps). Planning failures before physics are reported as an
+    unsuccessful result with the failure named.
     """
     session = session or CellSession(task)
+    if viewer is True and not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        raise InputError("--viewer needs a display: DISPLAY is not set")
     clock = time.perf_counter()
     try:
         allocation, sched = prepare(task, plan, session, seed=seed, schedule_params=schedule_params)
     except InfeasibleError as exc:
         return failed_before_physics(str(exc), time.perf_counter() - clock)
-    callback = frame or frame_callback(video)
-    try:
-        record = execute_schedule(session.world, sched.schedule, execution_params, callback)
-    finally:
-        if callback is not None and hasattr(callback, "close"):
-            callback.close()
+    record = run_physics(
+        session.world, sched, execution_params, frame, video, viewer, speedup, max_video_s
+    )
     return judge_record(task, record, sched, allocation)
 
 
@@ -270,6 +369,8 @@ class RunResult:
     execution_s: float
     total_s: float
     failed_moves: tuple[str, ...] = ()
+    allocation: Allocation | None = None
+    schedule: ScheduleResult | None = None
 
 
 def run_task(
@@ -286,6 +387,9 @@ def run_task(
     execution_params: ExecutionParams | None = None,
     video=None,
     progress: Callable[[str], None] | None = None,
+    viewer=False,
+    speedup: float = 1.0,
+    max_video_s: float | None = None,
     **plan_kwargs,
 ) -> RunResult:
     """plan_task + allocate + schedule + motion + execute, replanning on a move without path.
@@ -294,6 +398,8 @@ def run_task(
     path after `max_replans` replans gives an unsuccessful result naming the move.
     """
     clock = time.perf_counter()
+    if viewer is True and not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        raise InputError("--viewer needs a display: DISPLAY is not set")
     session = session or CellSession(task)
     base = cache or DomainCache()
     excl = ExcludingDomainCache(directory=base.directory)
@@ -354,12 +460,9 @@ def run_task(
             )
         motion_s += time.perf_counter() - t1
         say(f"scheduled {len(sched.moves)} moves in {sched.motion_s:.2f} s; running physics")
-        callback = frame_callback(video)
-        try:
-            record = execute_schedule(session.world, sched.schedule, execution_params, callback)
-        finally:
-            if callback is not None:
-                callback.close()
+        record = run_physics(
+            session.world, sched, execution_params, None, video, viewer, speedup, max_video_s
+        )
         execution = judge_record(task, record, sched, allocation)
         execution = _with_motion_s(execution, motion_s)
         return RunResult(
@@ -372,11 +475,11 @@ def run_task(
             record.wall_s,
             time.perf_counter() - clock,
             tuple(failed),
+            allocation,
+            sched,
         )
     raise AssertionError("unreachable")
 
 
 def _with_motion_s(result: ExecutionResult, motion_s: float) -> ExecutionResult:
-    from dataclasses import replace
-
     return replace(result, motion_s=motion_s)

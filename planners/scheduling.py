@@ -54,7 +54,7 @@ from planners.motion import (
     wrap_angle,
 )
 from scenarios.errors import InfeasibleError
-from scenarios.poses import Pose, axis_angle_quat
+from scenarios.poses import Pose
 from scenarios.task import Task
 
 ExcludeKey = tuple
@@ -548,22 +548,12 @@ class Scheduler:
                     return option
         return None
 
-    def backed_off(
-        self, cell: _Cell, robot: int, q: np.ndarray, ignore=(), tilt: bool = False
-    ) -> np.ndarray | None:
-        """A valid q with the TCP backed off along its approach (z) axis, base unchanged. With
-        `tilt`, also tilted about the closing (y) axis, which keeps a thin part between the
-        fingers (for an arm at a joint limit that cannot back off square)."""
+    def backed_off(self, cell: _Cell, robot: int, q: np.ndarray, ignore=()) -> np.ndarray | None:
+        """A valid q with the TCP backed off along its approach (z) axis, base unchanged."""
         d = self.p.approach_m
         offsets = [
             (lambda t, s=s: t @ Pose((0.0, 0.0, -s))) for s in (d, 0.6 * d, 0.3 * d, 1.5 * d)
         ]
-        if tilt:
-            offsets += [
-                (lambda t, s=s, a=a: t @ Pose((0.0, 0.0, -s), axis_angle_quat((0, 1, 0), a)))
-                for s in (d, 0.6 * d)
-                for a in np.radians((15.0, -15.0, 30.0, -30.0))
-            ]
         return self.clear_pose(cell, robot, q, offsets, ignore)
 
     # -- events -------------------------------------------------------------------------------
@@ -578,51 +568,13 @@ class Scheduler:
         )
 
     def retreat_and_park(self, cell, robot, released: str, name: str, exclude=None) -> None:
-        """Back the gripper off the part it let go of, then park (see `park`). A gripper that
-        cannot get off the part at all would be in the way of whoever moves the assembly next:
-        that raises at once, naming the configuration it let go at."""
-        back = self.backed_off(cell, robot, cell.q[robot], ignore=(released,), tilt=True)
+        """Back the gripper off the part it let go of, then park (see `park`)."""
+        back = self.backed_off(cell, robot, cell.q[robot], ignore=(released,))
         if back is not None:
             self.straight_tcp_move(
                 cell, robot, back, f"{name}: retreat", ignore=(released,), exclude=exclude
             )
-        elif not self.base_retreat(cell, robot, released, f"{name}: retreat"):
-            raise MotionPlanningError(
-                f"no path for move '{name}: retreat' (robot {robot}): the gripper cannot back "
-                f"off {released!r}, by the arm or by the base",
-                f"{name}: retreat",
-                exclude,
-            )
         self.park(cell, robot, f"{name}: park", exclude)
-
-    def base_retreat(self, cell: _Cell, robot: int, released: str, name: str) -> bool:
-        """Move the whole robot off the released part, arm unchanged (for grasps the arm cannot
-        back off from at a fixed base): back along a horizontal approach, or along the part's
-        edge (the TCP x axis) after a top-down grasp; whether a retreat was found."""
-        clock = time.perf_counter()
-        q = cell.q[robot].copy()
-        rotation = world_T_tcp(q).rotation
-        approach = rotation[:2, 2]
-        if float(np.linalg.norm(approach)) >= 0.5:
-            options = [(-approach, s * self.p.approach_m) for s in (1.0, 1.5, 2.5)]
-        else:
-            edge = rotation[:2, 0]
-            options = [(e, s) for s in (0.1, 0.2, 0.3) for e in (edge, -edge)]
-        counter = self.checker.counts["motion"]
-        valid = self._validity(cell, robot)
-        path_valid = self._validity(cell, robot, ignore=(released,))
-        for direction, s in options:
-            goal = q.copy()
-            goal[:2] += direction / max(float(np.linalg.norm(direction)), 1e-9) * s
-            if not valid(goal):
-                continue
-            waypoints = self._polyline_valid([q, goal], path_valid, self.p.fine_resolution)
-            if waypoints is not None:
-                checks = self.checker.counts["motion"] - counter
-                elapsed = time.perf_counter() - clock
-                self._append_move(cell, robot, waypoints, name, "cartesian", elapsed, checks)
-                return True
-        return False
 
     def free_spots(self, cell: _Cell, robot: int) -> list[int]:
         """Parking spots nobody is parked at: the robot's own first, then nearest first."""

@@ -163,3 +163,43 @@ def test_every_part_can_be_picked_from_above(tasks, name):
 def test_operations_share_one_pose_along_growing_structures(tasks, name):
     t = tasks[name]
     assert len({op.world_T_goal for op in t.operations}) == 1
+
+
+def top_down_reachable(world_T_tcp) -> bool:
+    """The top-down reach of the exact chain with hardware limits ends near 0.20 m TCP height."""
+    return world_T_tcp.rotation[2, 2] < -0.99 and world_T_tcp.pos[2] <= 0.18
+
+
+@pytest.mark.parametrize("name", ["simple-chair", "chair"])
+def test_chair_parts_keep_their_floor_grasp_at_their_operation(tasks, name):
+    """A part picked from the floor from above can be carried into its first operation without
+    a regrasp: some pickup grasp is still reachable and unblocked there (no shared grasp means
+    no zero-regrasp plan)."""
+    t = tasks[name]
+    first = {}
+    for op in t.operations:
+        for part_name in t.assembly_parts(op.output):
+            first.setdefault(part_name, op)
+    for part in t.parts:
+        op = first[part.name]
+        kept = [
+            g
+            for g in t.grasps(part.name)
+            if (part.world_T_initial @ g.part_T_tcp).rotation[2, 2] < -0.99
+            and part.name in op.inputs
+            and (
+                reachable(w := t.world_T_part(op, part.name) @ g.part_T_tcp)
+                and (w.rotation[2, 2] > -0.9 or top_down_reachable(w))
+            )
+            and not grasp_blocked(t, op, part.name, g)
+        ]
+        assert kept, part.name
+
+
+def test_fasteners_hold_two_grippers(tasks):
+    """Hand-offs need two grippers on one fastener: its two pegs stand 90 mm apart, more than
+    the palm's 50 mm width, so end-on grasps on the two pegs leave the palms apart."""
+    t = tasks["chair"]
+    pegs = [g for g in t.part("fastener1").geoms if g.type == "cylinder"]
+    assert len(pegs) == 2
+    assert np.linalg.norm(pegs[0].part_T_geom.pos - pegs[1].part_T_geom.pos) == pytest.approx(0.09)

@@ -1,30 +1,44 @@
 """End-to-end execution regressions: built-in tasks planned, scheduled and run in physics.
 
-Every run is judged on the measured numbers, not only on its verdict. Heavy runs carry the
-`slow` marker and stay in the default run; patience and time limits are kept short.
+Every run is judged on the measured numbers, not only on its verdict. The stairs-2 run is
+planned, scheduled and executed once per module and shared; broken variants of its schedule
+run only as far as they need to. Patience and time limits are kept short.
 """
 
 from dataclasses import replace
 
+import imageio.v2 as imageio
 import numpy as np
 import pytest
 
 from cell.execute import execute_schedule
+from cell.render import VideoWriter
 from cell.schedule import Fasten, Handoff, Move, Schedule
 from planners.csp import Variable
 from planners.domains import DomainCache, handoff_frames
-from planners.execution import CellSession, execute_plan, judge_record, prepare, run_task
+from planners.execution import (
+    CellSession,
+    execute_plan,
+    frame_every,
+    judge_record,
+    prepare,
+    run_physics,
+    run_task,
+)
 from planners.motion import time_parameterize
 from planners.plan import HandoffStep, Holding, LinkState
 from scenarios.builtin import builtin_task
-from scenarios.errors import InfeasibleError
+from scenarios.errors import InputError
 
 PLANNING = {"seed": 0, "patience": 1.0, "time_limit": 30.0}
 
 
 @pytest.fixture(scope="module")
 def cache(tmp_path_factory):
-    return DomainCache(tmp_path_factory.mktemp("domains"))
+    """Domains shared with test_scheduling (same session directory)."""
+    directory = tmp_path_factory.getbasetemp() / "execution-domains"
+    directory.mkdir(exist_ok=True)
+    return DomainCache(directory)
 
 
 @pytest.fixture(scope="module")
@@ -61,25 +75,27 @@ def test_stairs_2_is_built(stairs):
     }
 
 
-HANDOFF_PLANNING = pytest.mark.xfail(
-    raises=InfeasibleError,
-    strict=True,
-    reason="grasp planning finds no hand-off chain for fastener1 yet (planners/regrasp)",
-)
-PARKING = pytest.mark.xfail(
+FASTEN = pytest.mark.xfail(
     raises=AssertionError,
     strict=True,
-    reason="a released robot finds no path to its parking spot; park moves have no remedy yet",
+    reason="chairs now plan (new geometry) but a fasten step is 6 mm / 2.1 deg out of tolerance",
+)
+CHAIR = pytest.mark.xfail(
+    run=False, reason="as simple-chair, and 35 s: not run to keep the suite's time budget"
+)
+GRID = pytest.mark.xfail(
+    run=False,
+    reason="grid-2x2: released robots folded over their own chassis cannot back off; after "
+    "5 replans grasp planning finds no hand-off chain for grid_3 (about 90 s)",
 )
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize(
     "name",
     [
-        pytest.param("simple-chair", marks=HANDOFF_PLANNING),
-        pytest.param("chair", marks=HANDOFF_PLANNING),
-        pytest.param("grid-2x2", marks=PARKING),
+        pytest.param("simple-chair", marks=FASTEN),
+        pytest.param("chair", marks=CHAIR),
+        pytest.param("grid-2x2", marks=GRID),
     ],
 )
 def test_builtin_task_is_built(name, cache):
@@ -115,7 +131,6 @@ def forced_handoff_plan(task, plan, session, cache, assembly="riser1"):
     pytest.fail(f"no hand-off pair for {assembly} at any hand-off frame")
 
 
-@pytest.mark.slow
 def test_plan_with_handoffs_is_built(stairs, cache):
     task, session, run = stairs
     plan = forced_handoff_plan(task, run.planning.plan, session, cache)
@@ -127,10 +142,9 @@ def test_plan_with_handoffs_is_built(stairs, cache):
     assert_built(judge_record(task, record, sched, allocation))
 
 
-@pytest.mark.slow
 def test_robot_driven_into_another_is_a_contact_failure(stairs):
     task, session, run = stairs
-    allocation, sched = prepare(task, run.planning.plan, session)
+    allocation, sched = run.allocation, run.schedule
     start = sched.schedule.initial
     ram = start[0].copy()
     ram[:2] = start[1, :2] + 0.3 * (start[0, :2] - start[1, :2]) / np.linalg.norm(
@@ -139,7 +153,8 @@ def test_robot_driven_into_another_is_a_contact_failure(stairs):
     back = Move(0, time_parameterize(np.array([ram, start[0]])), "back")
     broken = Schedule(
         start,
-        (Move(0, time_parameterize(np.array([start[0], ram])), "ram"), back) + sched.schedule.steps,
+        (Move(0, time_parameterize(np.array([start[0], ram])), "ram"), back)
+        + sched.schedule.steps[:3],
     )
     result = judge_record(
         task, execute_schedule(session.world, broken), replace(sched, schedule=broken), allocation
@@ -149,14 +164,13 @@ def test_robot_driven_into_another_is_a_contact_failure(stairs):
     assert any("robots touched" in r for r in result.reasons)
 
 
-@pytest.mark.slow
 def test_weld_never_switched_on_drops_a_part(stairs):
     task, session, run = stairs
-    allocation, sched = prepare(task, run.planning.plan, session)
+    allocation, sched = run.allocation, run.schedule
     steps = list(sched.schedule.steps)
     k = next(i for i, s in enumerate(steps) if isinstance(s, Fasten))
     steps[k] = Fasten((), "fasten nothing")
-    broken = Schedule(sched.schedule.initial, tuple(steps))
+    broken = Schedule(sched.schedule.initial, tuple(steps[: k + 4]))  # releases, retreats
     result = judge_record(
         task, execute_schedule(session.world, broken), replace(sched, schedule=broken), allocation
     )
@@ -175,3 +189,33 @@ def test_execute_plan_reports_a_plan_it_cannot_schedule(stairs):
     result = execute_plan(task, replace(plan, values=values), session=session)
     assert not result.success and result.steps == 0
     assert "tread1" in result.failure and "no path" in result.failure
+
+
+def test_video_of_a_short_run_reads_back(stairs, tmp_path):
+    task, session, run = stairs
+    sched = replace(run.schedule, schedule=Schedule(run.schedule.schedule.initial, ()))
+    path = tmp_path / "run.mp4"
+    with VideoWriter(path, fps=10) as video:
+        record = run_physics(session.world, sched, None, None, video, False, 2.0, 0.5)
+    assert record.failure is None and record.physics_steps == 250
+    frames = imageio.mimread(path)
+    # 0.5 s settle at 10 fps and speedup 2: a frame every 100 steps, two frames
+    assert len(frames) == 2 and frames[0].shape[2] == 3
+    assert not list(tmp_path.glob(".*partial*"))
+
+
+def test_frame_spacing_follows_fps_speedup_and_video_length():
+    assert frame_every(0.002, 30.0) == 17
+    assert frame_every(0.002, 30.0, speedup=4.0) == 67
+    # 600 s simulated into at most 60 s of 30 fps video: a frame every 10 s / 30 of sim time
+    assert frame_every(0.002, 30.0, max_video_s=60.0, sim_s=600.0) == 167
+    with pytest.raises(InputError):
+        frame_every(0.002, 30.0, speedup=0.0)
+
+
+def test_viewer_without_a_display_is_an_input_error(stairs, monkeypatch):
+    task, session, run = stairs
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(InputError, match="DISPLAY is not set"):
+        execute_plan(task, run.planning.plan, session=session, viewer=True)

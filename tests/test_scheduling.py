@@ -1,5 +1,7 @@
 """Scheduling a real stairs-2 plan: step order, continuity of motion, the replanning hook."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -8,20 +10,30 @@ from cell.schedule import Fasten, Grasp, Move, Release
 from planners.allocation import Assemble, allocate
 from planners.csp import Variable
 from planners.domains import Domain, DomainCache
-from planners.execution import CellSession, ExcludingDomainCache, run_task
+from planners.execution import CellSession, ExcludingDomainCache
+from planners.grasp_planning import plan_task
 from planners.motion import wrap_angle
 from planners.plan import Holding, Plan
-from planners.scheduling import MotionPlanningError, build_schedule, exclude_key_variable
+from planners.scheduling import (
+    MotionPlanningError,
+    Scheduler,
+    _Cell,
+    build_schedule,
+    exclude_key_variable,
+)
 from scenarios.builtin import builtin_task
 
 
 @pytest.fixture(scope="module")
 def planned(tmp_path_factory):
+    """A stairs-2 plan and its schedule (no physics); domains shared with the regressions."""
     task = builtin_task("stairs-2")
     session = CellSession(task)
-    cache = DomainCache(tmp_path_factory.mktemp("domains"))
-    run = run_task(task, session=session, cache=cache, seed=0, patience=1.0, time_limit=20)
-    plan = run.planning.plan
+    directory = tmp_path_factory.getbasetemp() / "execution-domains"
+    directory.mkdir(exist_ok=True)
+    cache = DomainCache(directory)
+    result = plan_task(task, session.checker, seed=0, patience=1.0, time_limit=30.0, cache=cache)
+    plan = result.plan
     allocation = allocate(task, plan)
     sched = build_schedule(task, allocation, session.checker, seed=0)
     return task, session, plan, allocation, sched
@@ -83,12 +95,35 @@ def test_fasten_after_every_input_arrives_and_before_releases(planned):
 def test_released_robots_park(planned):
     _, _, _, _, sched = planned
     steps = sched.schedule.steps
+    assert sched.waits == ()
     for k, s in enumerate(steps):
         if isinstance(s, Release):
             moves = [m for m in steps[k + 1 :] if isinstance(m, Move) and m.robot == s.robot]
             index, park = next((i, m) for i, m in enumerate(moves) if "park" in m.name)
             assert index <= 1
             assert same_config(park.path.sample(1e9), sched.schedule.initial[s.robot])
+
+
+def test_park_falls_back_to_another_spot_then_to_waiting(planned):
+    task, session, _, _, _ = planned
+    scheduler = Scheduler(task, session.checker, seed=0)
+    scheduler.spot_of = {r: r for r in range(task.robots)}
+    cell = _Cell(task, scheduler.parking)
+    out = scheduler.parking[0].copy()
+    out[:2] *= 0.7  # robot 0 drives in from its spot; robot 1 takes that spot
+    scheduler.plan_move(cell, 0, out, "0 out")
+    scheduler.plan_move(cell, 1, scheduler.parking[0], "1 to spot 0")
+    scheduler.spot_of[1] = 0
+    assert scheduler.free_spots(cell, 0)[0] == 1  # robot 1's spot is free now, nearest first
+    scheduler.park(cell, 0, "0 parks")
+    assert scheduler.spot_of[0] == 1 and not scheduler.stranded
+    assert same_config(cell.q[0], scheduler.parking[1])
+    # no spot left within reach: robot 2 waits where it is
+    scheduler.p = replace(scheduler.p, park_spots=0)
+    here = cell.q[2].copy()
+    scheduler.park(cell, 2, "2 parks", exclude=("variable", "x", ()))
+    assert scheduler.stranded == {2: ("2 parks", ("variable", "x", ()))}
+    assert np.array_equal(cell.q[2], here) and scheduler.waits == ["2 parks"]
 
 
 def test_move_without_path_names_the_value_to_exclude(planned):

@@ -9,12 +9,12 @@
   <statistic center="0.2 0 0.3" extent="1.2"/>
 
   <visual>
-    <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
+    <headlight diffuse="0.45 0.45 0.45" ambient="0.25 0.25 0.25" specular="0 0 0"/>
     <global azimuth="140" elevation="-25"/>
   </visual>
 
   <asset>
-    <texture name="floor_grid" type="2d" builtin="checker" rgb1="0.82 0.82 0.8" rgb2="0.72 0.72 0.7"
+    <texture name="floor_grid" type="2d" builtin="checker" rgb1="0.62 0.64 0.66" rgb2="0.52 0.54 0.56"
       width="300" height="300"/>
     <material name="floor" texture="floor_grid" texuniform="true" texrepeat="4 4" reflectance="0.05"/>
   </asset>

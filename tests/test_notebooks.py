@@ -1,0 +1,151 @@
+"""The notebooks run top to bottom with small settings, and the shipped table task file is sound.
+
+Each notebook is executed with nbclient in a kernel of this interpreter (a kernel spec written
+to a temporary JUPYTER_PATH, so no registered kernel is needed and none of the user's is used),
+its parameter cell overridden by a cell inserted right after it: a short patience, few video
+frames, outputs in a temporary directory, domains cached in a temporary directory.
+"""
+
+import os
+import sys
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from scenarios.grasps import MAX_GRASP_THICKNESS, grasp_is_stable
+from scenarios.taskfile import load_task
+
+nbformat = pytest.importorskip("nbformat")
+nbclient = pytest.importorskip("nbclient")
+pytest.importorskip("ipykernel")
+
+ROOT = Path(__file__).resolve().parent.parent
+NOTEBOOKS = ROOT / "notebooks"
+TABLE = NOTEBOOKS / "table.toml"
+CELL_TIMEOUT_S = 300
+
+
+@pytest.fixture
+def kernel_env(tmp_path, monkeypatch):
+    """A python3 kernel spec for sys.executable, the checkout importable, a private cache."""
+    from ipykernel.kernelspec import write_kernel_spec
+
+    write_kernel_spec(tmp_path / "jupyter" / "kernels" / "python3")
+    monkeypatch.setenv("JUPYTER_PATH", str(tmp_path / "jupyter"))
+    path = os.environ.get("PYTHONPATH")
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(ROOT), *([path] if path else [])]))
+    monkeypatch.setenv("ASSEMBLY_CELL_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("MPLBACKEND", "agg")
+    return tmp_path
+
+
+def run_notebook(name: str, overrides: str, workdir: Path):
+    """Execute notebooks/<name> with `overrides` after its parameter cell; the executed notebook."""
+    nb = nbformat.read(NOTEBOOKS / name, as_version=4)
+    tagged = [k for k, c in enumerate(nb.cells) if "parameters" in c.metadata.get("tags", [])]
+    assert len(tagged) == 1, f"{name} needs exactly one cell tagged 'parameters'"
+    nb.cells.insert(tagged[0] + 1, nbformat.v4.new_code_cell(textwrap.dedent(overrides)))
+    client = nbclient.NotebookClient(
+        nb,
+        kernel_name="python3",
+        timeout=CELL_TIMEOUT_S,
+        resources={"metadata": {"path": str(workdir)}},
+    )
+    client.execute()
+    return nb
+
+
+def outputs(nb, kind: str) -> list:
+    """Every output of one type ('stream', 'display_data', 'execute_result', 'error')."""
+    return [o for c in nb.cells if c.cell_type == "code" for o in c.outputs if o.output_type == kind]
+
+
+def text(nb) -> str:
+    return "".join(o.get("text", "") for o in outputs(nb, "stream") if o.get("name") == "stdout")
+
+
+def images(nb, mime: str) -> int:
+    return sum(mime in o.get("data", {}) for o in outputs(nb, "display_data"))
+
+
+@pytest.mark.slow
+def test_plan_and_execute_runs_stairs_1_with_a_short_video(kernel_env):
+    out = kernel_env / "out"
+    nb = run_notebook(
+        "plan_and_execute.ipynb",
+        f"""
+        TASK = "stairs-1"
+        PATIENCE = 1.0
+        TIME_LIMIT = 20.0
+        FRAME_EVERY = 4000
+        OUT_DIR = {str(out)!r}
+        """,
+        kernel_env,
+    )
+    assert not outputs(nb, "error")
+    printed = text(nb)
+    assert "success: True" in printed
+    for planner in ("naive", "anytime"):
+        assert any(line.split()[:1] == [planner] for line in printed.splitlines())
+    video = out / "stairs-1.mp4"
+    assert video.is_file() and video.stat().st_size > 1000
+    assert "<video" in "".join(
+        o["data"].get("text/html", "") for o in outputs(nb, "display_data")
+    )
+    assert images(nb, "image/png") == 2  # the time profile and the final frame
+
+
+@pytest.mark.slow
+def test_custom_task_writes_the_shipped_table_and_builds_it(kernel_env):
+    out = kernel_env / "out"
+    nb = run_notebook(
+        "custom_task.ipynb",
+        f"""
+        PATIENCE = 1.0
+        TIME_LIMIT = 20.0
+        OUT_DIR = {str(out)!r}
+        """,
+        kernel_env,
+    )
+    assert not outputs(nb, "error")
+    printed = text(nb)
+    assert "success: True" in printed
+    assert "not horizontal" not in printed
+    assert load_task(out / "table.toml") == load_task(TABLE), "notebooks/table.toml is stale"
+    assert images(nb, "image/png") == 1
+
+
+def test_table_task_file_fits_the_youbot():
+    task = load_task(TABLE)
+    assert (task.name, task.robots, len(task.parts), len(task.sequence)) == ("table", 4, 5, 7)
+    assert [op.inputs for op in task.operations] == [
+        ("top", "leg1", "leg2"),
+        ("half_table", "leg3", "leg4"),
+    ]
+    assert task.assembly_parts("table") == ("top", "leg1", "leg2", "leg3", "leg4")
+    for part in task.parts:
+        panel, peg = part.geoms
+        assert 2 * min(panel.size) <= MAX_GRASP_THICKNESS and 2 * peg.size[0] <= 0.020
+        tip = part.world_T_initial.apply(peg.part_T_geom.apply([0.0, 0.0, peg.size[1]]))
+        assert tip[2] - 2 * panel.size[2] >= 0.030  # the peg rises >= 30 mm above the panel
+        assert part.world_T_initial.pos[2] == pytest.approx(panel.size[2])  # resting flat
+        assert 0.02 <= part.mass <= 0.5
+    for op in task.operations:
+        for name in op.inputs:
+            for part_name in task.assembly_parts(name):
+                if part_name in op.inputs or name == part_name:
+                    world_T_part = task.world_T_part(op, part_name)
+                    assert 0.15 <= world_T_part.pos[2] <= 0.45
+    # the carried half table is stable when held by the top's end-on peg grasp
+    top_peg = [g for g in task.grasps("top") if g.part_T_tcp.rotation[2, 2] < -0.999]
+    assert top_peg
+    op = task.operations[1]
+    assert any(grasp_is_stable(task, "half_table", "top", g, op.world_T_goal) for g in top_peg)
+    # that grasp turns horizontal at the operation, at a height the arm reaches sideways
+    world_T_tcp = task.world_T_part(op, "top") @ top_peg[0].part_T_tcp
+    assert abs(world_T_tcp.rotation[2, 2]) < 1e-9
+    assert 0.20 <= world_T_tcp.pos[2] <= 0.40
+    assert np.isfinite(task.cell_size).all()
+    assert sys.executable
