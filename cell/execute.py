@@ -133,6 +133,12 @@ class _Runner:
             eq = int(world.joint_weld_ids[k])
             self.joint_of_pair[frozenset((self.names[a], self.names[b]))] = eq
         self.max_steps = int(params.max_sim_s / m.opt.timestep)
+        self.part_body = np.array([p.body_id for p in world.parts], dtype=int)
+        self.arm_dofs = [np.asarray(r.dof_adr[3:CONFIG_DIM], dtype=int) for r in world.robots]
+        self.weight = -m.opt.gravity * m.body_mass[self.part_body][:, None]
+        self.payload: list[tuple[int, np.ndarray, float]] = []
+        self._jacp = np.zeros((3, m.nv))
+        self.d.qfrc_applied[:] = 0.0
         self.leads = _leads(m, world.robots[0]) if params.feedforward else [(0.0, slice(None))]
 
     # -- stepping ---------------------------------------------------------------------------
@@ -150,6 +156,8 @@ class _Runner:
             for ids, path in acts:
                 for lead, joints in self.leads:
                     d.ctrl[ids[joints]] = path.sample(t + lead)[joints]
+            if self.payload:
+                self._compensate_payload()
             mujoco.mj_step(m, d)
             self.steps += 1
             self._contacts()
@@ -157,6 +165,46 @@ class _Runner:
                 self._check_drops()
             if self.frame is not None and self.steps % self.p.frame_every == 0:
                 self.frame(self.w)
+
+    def _update_payload(self) -> None:
+        """Who carries what: each weld group held by grippers, its weight shared by its holders.
+
+        The arm controllers compensate the weight of what they carry (payload gravity
+        compensation, as industrial arm controllers do once the payload is known); the model's
+        gravcomp covers only the robots' own links. Without it a carried assembly sags several
+        millimetres at the gripper, more than the fastening tolerance.
+        """
+        w, d = self.w, self.d
+        self.d.qfrc_applied[:] = 0.0
+        holders: dict[str, list[int]] = {}
+        for i in range(len(w.robots)):
+            for k, name in enumerate(self.names):
+                if d.eq_active[int(w.magnet_ids[i, k])]:
+                    holders.setdefault(name, []).append(i)
+        welds = [
+            (self.names[a], self.names[b])
+            for (a, b), eq in zip(w.joint_pairs, w.joint_weld_ids, strict=True)
+            if d.eq_active[eq]
+        ]
+        index = {n: k for k, n in enumerate(self.names)}
+        payload = []
+        for group in weld_groups(self.names, welds):
+            robots = sorted({i for n in group for i in holders.get(n, ())})
+            members = np.array(sorted(index[n] for n in group), dtype=int)
+            for i in robots:
+                payload.append((i, members, 1.0 / len(robots)))
+        self.payload = payload
+
+    def _compensate_payload(self) -> None:
+        d, m = self.d, self.m
+        for i, _, _ in self.payload:
+            d.qfrc_applied[self.arm_dofs[i]] = 0.0
+        for i, members, share in self.payload:
+            dofs = self.arm_dofs[i]
+            body = self.w.robots[i].arm_link_5
+            for k in members:
+                mujoco.mj_jac(m, d, self._jacp, None, d.xipos[self.part_body[k]], body)
+                d.qfrc_applied[dofs] += share * (self._jacp[:, dofs].T @ self.weight[k])
 
     def _contacts(self) -> None:
         d = self.d
@@ -236,6 +284,7 @@ class _Runner:
         self.picked[k] = True
         self.ref_z[k] = self.d.qpos[self.part_qadr[k] + 2]
         self._fingers(robot, 0.0)
+        self._update_payload()
 
     def release(self, robot: int, part: str) -> None:
         self._robot(robot)
@@ -245,6 +294,7 @@ class _Runner:
             raise StepFailure(f"robot {robot} does not hold {part!r}")
         deactivate_magnet(self.w, robot, part)
         self._fingers(robot, FINGER_OPEN)
+        self._update_payload()
 
     def fasten(self, pairs) -> None:
         failures = []
@@ -259,6 +309,7 @@ class _Runner:
             dp, da = (world_T_1.inverse() @ world_T_2).distance(relpose)
             if dp <= self.p.fasten_position_m and math.degrees(da) <= self.p.fasten_angle_deg:
                 self.d.eq_active[eq] = 1
+                self._update_payload()
             else:
                 failures.append(f"{a}-{b} {dp * 1000:.1f} mm {math.degrees(da):.2f} deg off")
         if failures:

@@ -14,7 +14,6 @@ Trans(0, 0, 0.135) Ry(b4) Trans(-0.002, 0, 0.130) Rz(theta5) Trans(0, 0, 0.0875)
 
 from __future__ import annotations
 
-import itertools
 import math
 
 import numpy as np
@@ -252,11 +251,22 @@ def in_hardware_limits(q_arm) -> bool:
     return bool(np.all(q_arm >= HARDWARE_LOWER) and np.all(q_arm <= HARDWARE_UPPER))
 
 
-def _wrapped_in_limits(value: float, lower: float, upper: float) -> list[float]:
-    """Every value + 2 pi k inside [lower, upper] (clipped in when within _LIMIT_SLACK)."""
-    k_min = math.ceil((lower - _LIMIT_SLACK - value) / _TWO_PI)
-    k_max = math.floor((upper + _LIMIT_SLACK - value) / _TWO_PI)
-    return [min(max(value + k * _TWO_PI, lower), upper) for k in range(k_min, k_max + 1)]
+def _wrap_into(value: float, lower: float, upper: float) -> float | None:
+    """The value + 2 pi k inside [lower, upper] (clipped in within _LIMIT_SLACK), or None.
+
+    Every hardware range is narrower than 2 pi, so at most one k fits.
+    """
+    k = math.ceil((lower - _LIMIT_SLACK - value) / _TWO_PI)
+    if k > math.floor((upper + _LIMIT_SLACK - value) / _TWO_PI):
+        return None
+    return min(max(value + k * _TWO_PI, lower), upper)
+
+
+def _wrap_into_batch(values: np.ndarray, lower: float, upper: float):
+    """_wrap_into over an array, the same arithmetic: (wrapped values, whether each fits)."""
+    k = np.ceil((lower - _LIMIT_SLACK - values) / _TWO_PI)
+    fits = k <= np.floor((upper + _LIMIT_SLACK - values) / _TWO_PI)
+    return np.clip(values + k * _TWO_PI, lower, upper), fits
 
 
 def _plane_angle(px: float, py: float, ax: float, ay: float) -> float | None:
@@ -276,24 +286,26 @@ def _plane_angle(px: float, py: float, ax: float, ay: float) -> float | None:
 
 
 def _arm_ik_matrix(m: np.ndarray) -> list[np.ndarray]:
+    """Every arm solution for one pose in the arm base frame: joint-1 branch facing the target
+    then over the top, elbow up then down (dropped where it coincides with elbow up)."""
     (r00, _, ax, x), (r10, _, ay, y), (r20, _, az, z), _ = m.tolist()
     px, py, pz = x - _J1[0], y - _J1[1], z - _J1[2]
     theta = _plane_angle(px, py, ax, ay)
     if theta is None:
         return []
     l1, l2 = UPPER_ARM, FOREARM
-    found: list[tuple[float, ...]] = []
+    found: list[np.ndarray] = []
     for theta1 in (theta, theta + math.pi):
-        q1_options = _wrapped_in_limits(Q1_ZERO - theta1, *_LIMITS[0])
-        if not q1_options:
+        q1 = _wrap_into(Q1_ZERO - theta1, *_LIMITS[0])
+        if q1 is None:
             continue
         c1, s1 = math.cos(theta1), math.sin(theta1)
         u = c1 * px + s1 * py
         phi = math.atan2(c1 * ax + s1 * ay, az)
         sp, cp = math.sin(phi), math.cos(phi)
         theta5 = math.atan2(-s1 * r00 + c1 * r10, cp * (c1 * r00 + s1 * r10) - sp * r20)
-        q5_options = _wrapped_in_limits(Q5_ZERO - theta5, *_LIMITS[4])
-        if not q5_options:
+        q5 = _wrap_into(Q5_ZERO - theta5, *_LIMITS[4])
+        if q5 is None:
             continue
         wx = u - (WRIST_OFFSET * cp + TOOL_LENGTH * sp) - SHOULDER_FORWARD
         wz = pz - (-WRIST_OFFSET * sp + TOOL_LENGTH * cp) - SHOULDER_UP
@@ -301,23 +313,71 @@ def _arm_ik_matrix(m: np.ndarray) -> list[np.ndarray]:
         if abs(cos3) > 1.0 + 1e-12:
             continue
         cos3 = min(1.0, max(-1.0, cos3))
+        branch: list[np.ndarray] = []
         for elbow in (1.0, -1.0):
             b3 = elbow * math.acos(cos3)
             b2 = math.atan2(wx, wz) - math.atan2(l2 * math.sin(b3), l1 + l2 * math.cos(b3))
-            b4 = phi - b2 - b3
-            options = (
-                q1_options,
-                _wrapped_in_limits(b2 + Q2_ZERO, *_LIMITS[1]),
-                _wrapped_in_limits(b3 + Q3_ZERO, *_LIMITS[2]),
-                _wrapped_in_limits(b4 + Q4_ZERO, *_LIMITS[3]),
-                q5_options,
-            )
-            for combo in itertools.product(*options):
-                if all(
-                    max(abs(a - b) for a, b in zip(combo, o, strict=True)) > 1e-9 for o in found
-                ):
-                    found.append(combo)
-    return [np.array(q) for q in found]
+            q2 = _wrap_into(b2 + Q2_ZERO, *_LIMITS[1])
+            q3 = _wrap_into(b3 + Q3_ZERO, *_LIMITS[2])
+            q4 = _wrap_into(phi - b2 - b3 + Q4_ZERO, *_LIMITS[3])
+            if q2 is None or q3 is None or q4 is None:
+                continue
+            q = np.array([q1, q2, q3, q4, q5])
+            if branch and np.abs(q - branch[0]).max() <= 1e-9:
+                continue  # elbow straight: both elbows are the same solution
+            branch.append(q)
+        found += branch
+    return found
+
+
+def _arm_ik_batch(m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """_arm_ik_matrix for N poses (N, 4, 4) at once, with the same arithmetic in numpy.
+
+    Returns the solutions (M, 5) and, for each, the index of its pose: pose by pose, every
+    pose's solutions in the order _arm_ik_matrix lists them.
+    """
+    r00, r10, r20 = m[:, 0, 0], m[:, 1, 0], m[:, 2, 0]
+    ax, ay, az = m[:, 0, 2], m[:, 1, 2], m[:, 2, 2]
+    px, py, pz = m[:, 0, 3] - _J1[0], m[:, 1, 3] - _J1[1], m[:, 2, 3] - _J1[2]
+    rh, ah = np.hypot(px, py), np.hypot(ax, ay)
+    by_position = (rh > 1e-7) | ((rh >= ah) & (rh > 0.0))
+    theta = np.where(by_position, np.arctan2(py, px), np.where(ah > 0.0, np.arctan2(ay, ax), 0.0))
+    c, s = np.cos(theta), np.sin(theta)
+    in_plane = (np.abs(-s * px + c * py) <= PLANE_TOL) & (np.abs(-s * ax + c * ay) <= PLANE_TOL)
+
+    # (N, 2): the joint-1 branch facing the target, then over the top
+    theta1 = theta[:, None] + np.array([0.0, math.pi])
+    q1, ok1 = _wrap_into_batch(Q1_ZERO - theta1, *_LIMITS[0])
+    c1, s1 = np.cos(theta1), np.sin(theta1)
+    col = np.s_[:, None]
+    u = c1 * px[col] + s1 * py[col]
+    phi = np.arctan2(c1 * ax[col] + s1 * ay[col], az[col])
+    sp, cp = np.sin(phi), np.cos(phi)
+    theta5 = np.arctan2(
+        -s1 * r00[col] + c1 * r10[col], cp * (c1 * r00[col] + s1 * r10[col]) - sp * r20[col]
+    )
+    q5, ok5 = _wrap_into_batch(Q5_ZERO - theta5, *_LIMITS[4])
+    wx = u - (WRIST_OFFSET * cp + TOOL_LENGTH * sp) - SHOULDER_FORWARD
+    wz = pz[col] - (-WRIST_OFFSET * sp + TOOL_LENGTH * cp) - SHOULDER_UP
+    l1, l2 = UPPER_ARM, FOREARM
+    cos3 = (wx * wx + wz * wz - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+    branch_ok = in_plane[col] & ok1 & ok5 & (np.abs(cos3) <= 1.0 + 1e-12)
+
+    # (N, 2, 2): elbow up, then down
+    b3 = np.arccos(np.clip(cos3, -1.0, 1.0))[..., None] * np.array([1.0, -1.0])
+    b2 = np.arctan2(wx, wz)[..., None] - np.arctan2(l2 * np.sin(b3), l1 + l2 * np.cos(b3))
+    q2, ok2 = _wrap_into_batch(b2 + Q2_ZERO, *_LIMITS[1])
+    q3, ok3 = _wrap_into_batch(b3 + Q3_ZERO, *_LIMITS[2])
+    q4, ok4 = _wrap_into_batch(phi[..., None] - b2 - b3 + Q4_ZERO, *_LIMITS[3])
+    shape = b3.shape
+    q = np.stack(
+        [np.broadcast_to(q1[..., None], shape), q2, q3, q4, np.broadcast_to(q5[..., None], shape)],
+        axis=-1,
+    )
+    ok = branch_ok[..., None] & ok2 & ok3 & ok4
+    same = np.abs(q[:, :, 0] - q[:, :, 1]).max(axis=-1) <= 1e-9
+    ok[:, :, 1] &= ~(ok[:, :, 0] & same)
+    return q[ok], np.nonzero(ok)[0]
 
 
 def arm_ik(base_T_tcp) -> list[np.ndarray]:
@@ -325,25 +385,59 @@ def arm_ik(base_T_tcp) -> list[np.ndarray]:
 
     `base_T_tcp` is the TCP pose in the arm base frame (arm_link_0), a Pose or a 4x4 matrix.
     Closed form: both joint-1 branches (facing the target and over the top), elbow up and down,
-    2 pi alternatives of every joint that fit its range. An unreachable pose, or one whose
+    the 2 pi alternative of every joint that fits its range. An unreachable pose, or one whose
     approach axis or position is off the arm's vertical plane by more than PLANE_TOL, gives [].
     """
     return _arm_ik_matrix(_check_transform(base_T_tcp, "base_T_tcp"))
+
+
+def arm_ik_batch(base_T_tcps) -> tuple[np.ndarray, np.ndarray]:
+    """arm_ik for N poses (N, 4, 4) in the arm base frame, vectorised.
+
+    Returns (solutions (M, 5), pose index (M,)): the solutions of pose i are the rows where the
+    index is i, in arm_ik's order. Every pose must be a rigid transform (InputError otherwise).
+    """
+    try:
+        m = np.array(base_T_tcps, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"base_T_tcps must be an (N, 4, 4) array, got {base_T_tcps!r}") from exc
+    if m.ndim != 3 or m.shape[1:] != (4, 4):
+        raise InputError(f"base_T_tcps must be an (N, 4, 4) array, got shape {m.shape}")
+    if not np.all(np.isfinite(m)):
+        raise InputError("base_T_tcps must be finite (NaN or inf found)")
+    rot = m[:, :3, :3]
+    gram_error = np.abs(np.swapaxes(rot, 1, 2) @ rot - _EYE3).max(initial=0.0)
+    last_row = np.all(m[:, 3] == np.array([0.0, 0.0, 0.0, 1.0]))
+    if gram_error > 1e-6 or np.any(np.linalg.det(rot) < 0) or not last_row:
+        raise InputError("base_T_tcps holds a pose that is not a rigid transform")
+    solutions, index = _arm_ik_batch(m)
+    solutions.setflags(write=False)
+    index.setflags(write=False)
+    return solutions, index
+
+
+def _arm_base_T_targets(target: np.ndarray, bases: np.ndarray) -> np.ndarray:
+    """The world target (4x4) in the arm base frame of each base pose (N, 3): (N, 4, 4)."""
+    c, s = np.cos(bases[:, 2]), np.sin(bases[:, 2])
+    dx = target[0, 3] - (bases[:, 0] + c * ARM_MOUNT[0])
+    dy = target[1, 3] - (bases[:, 1] + s * ARM_MOUNT[0])
+    out = np.empty((len(bases), 4, 4))
+    out[:, 0, :3] = c[:, None] * target[0, :3] + s[:, None] * target[1, :3]
+    out[:, 1, :3] = c[:, None] * target[1, :3] - s[:, None] * target[0, :3]
+    out[:, 2, :3] = target[2, :3]
+    out[:, 0, 3] = c * dx + s * dy
+    out[:, 1, 3] = c * dy - s * dx
+    out[:, 2, 3] = target[2, 3] - (BASE_HEIGHT + ARM_MOUNT[2])
+    out[:, 3] = (0.0, 0.0, 0.0, 1.0)
+    return out
 
 
 def ik_for_base(world_T_tcp, base) -> list[np.ndarray]:
     """Every robot configuration (x, y, yaw, q1..q5) reaching world_T_tcp from base (x, y, yaw)."""
     target = _check_transform(world_T_tcp, "world_T_tcp")
     base = _check_vector(base, 3, "base pose (x, y, yaw)")
-    return _ik_for_base(target, base)
-
-
-def _ik_for_base(target: np.ndarray, base: np.ndarray) -> list[np.ndarray]:
-    world_T_arm_base = world_T_arm_base_matrix(base)
-    arm_base_T_world = np.eye(4)
-    arm_base_T_world[:3, :3] = world_T_arm_base[:3, :3].T
-    arm_base_T_world[:3, 3] = -world_T_arm_base[:3, :3].T @ world_T_arm_base[:3, 3]
-    return [np.concatenate([base, q]) for q in _arm_ik_matrix(arm_base_T_world @ target)]
+    arm_base_T_tcp = _arm_base_T_targets(target, base[None])[0]
+    return [np.concatenate([base, q]) for q in _arm_ik_matrix(arm_base_T_tcp)]
 
 
 def _reach_band(w: float, phi: float, sign: float) -> tuple[float, float] | None:
@@ -360,25 +454,26 @@ def _reach_band(w: float, phi: float, sign: float) -> tuple[float, float] | None
     return (lo, hi) if hi > lo else None
 
 
-def _base_from_axis(axis_xy: np.ndarray, yaw: float) -> np.ndarray:
-    yaw = math.remainder(yaw, _TWO_PI)
-    return np.array(
-        [
-            axis_xy[0] - JOINT1_FORWARD * math.cos(yaw),
-            axis_xy[1] - JOINT1_FORWARD * math.sin(yaw),
-            yaw,
-        ]
-    )
+OVER_THE_TOP_SHARE = 0.125
+"""Share of a grasp's base placements given to reaching over the top (when n >= 2).
+
+That variant turns the base away from the target and bends the arm back over itself: the TCP
+then lies behind the joint-1 axis, over the robot's own chassis (0.45 m of it is behind that
+axis), so it is rarely collision-free (none of ~4500 such chair-task samples were). It keeps
+at least one placement, and takes more only when the facing variant runs short.
+"""
+_TRIES_PER_PLACEMENT = 8  # candidates per requested placement and variant, one batch IK
+_MIN_TRIES = 64
 
 
-def _candidate_solutions(target: np.ndarray, n: int, rng: np.random.Generator):
-    """Up to n (base, configurations) pairs spread over the reachable band of base placements."""
+def _placement_candidates(target: np.ndarray, tries: int, rng: np.random.Generator):
+    """Candidate bases (M, 3) stratified over the reachable band of both placement variants,
+    and whether each reaches over the top (M,); facing candidates first, by distance."""
     grasp_xy = target[:2, 3]
     a = target[:3, 2]
     ah = math.hypot(a[0], a[1])
     w = target[2, 3] - JOINT1_HEIGHT
-    tries = 4 * n
-    pools: list[list[tuple[np.ndarray, list[np.ndarray]]]] = []
+    bases, over = [np.empty((0, 3))], [np.empty(0, dtype=bool)]
     for over_top in (False, True):
         sign = -1.0 if over_top else 1.0
         if ah > PLANE_TOL:
@@ -389,34 +484,60 @@ def _candidate_solutions(target: np.ndarray, n: int, rng: np.random.Generator):
             headings = _TWO_PI * (rng.permutation(tries) + rng.random(tries)) / tries
         band = _reach_band(w, phi, sign)
         if band is None:
-            pools.append([])
             continue
         lo, hi = band
         distances = lo + (hi - lo) * (np.arange(tries) + rng.random(tries)) / tries
-        pool = []
-        for s, heading in zip(distances, headings, strict=True):
-            direction = np.array([math.cos(heading), math.sin(heading)])
-            yaw = heading + math.pi if over_top else heading
-            base = _base_from_axis(grasp_xy - s * direction, yaw)
-            configs = _ik_for_base(target, base)
-            if configs:
-                pool.append((base, configs))
-        pools.append(pool)
-    found = pools[0] + pools[1]
-    if len(found) <= n:
-        return found
-    picks = np.round(np.linspace(0, len(found) - 1, n)).astype(int)
-    return [found[i] for i in picks]
+        ch, sh = np.cos(headings), np.sin(headings)
+        yaw = headings + math.pi if over_top else headings
+        yaw = yaw - _TWO_PI * np.round(yaw / _TWO_PI)
+        bases.append(
+            np.stack(
+                [
+                    grasp_xy[0] - distances * ch - JOINT1_FORWARD * np.cos(yaw),
+                    grasp_xy[1] - distances * sh - JOINT1_FORWARD * np.sin(yaw),
+                    yaw,
+                ],
+                axis=1,
+            )
+        )
+        over.append(np.full(tries, over_top))
+    return np.concatenate(bases), np.concatenate(over)
+
+
+def _spread(indices: np.ndarray, count: int) -> np.ndarray:
+    """`count` of the indices, evenly spread: the middle one of each of `count` equal strata."""
+    return indices[(2 * np.arange(count) + 1) * len(indices) // (2 * count)]
+
+
+def _candidate_solutions(target: np.ndarray, n: int, rng: np.random.Generator):
+    """Up to n (base (3,), configurations (k, 8)) pairs spread over the reachable band.
+
+    One vectorised IK over 8 n candidates per variant; of those that reach, the over-the-top
+    variant gets OVER_THE_TOP_SHARE of the n placements and the facing variant the rest, either
+    making up for the other when it runs short.
+    """
+    tries = max(_TRIES_PER_PLACEMENT * n, _MIN_TRIES)
+    bases, over = _placement_candidates(target, tries, rng)
+    configs, index = _arm_ik_batch(_arm_base_T_targets(target, bases))
+    reached = np.unique(index)
+    facing, over_top = reached[~over[reached]], reached[over[reached]]
+    quota = max(1, round(n * OVER_THE_TOP_SHARE)) if n > 1 else 0
+    n_facing = min(len(facing), n - min(len(over_top), quota))
+    n_over = min(len(over_top), n - n_facing)
+    picks = np.concatenate([_spread(facing, n_facing), _spread(over_top, n_over)])
+    full = np.concatenate([bases[index], configs], axis=1)
+    return [(bases[i], full[index == i]) for i in picks.tolist()]
 
 
 def base_placements(world_T_tcp, n: int, rng: np.random.Generator) -> np.ndarray:
     """Up to n base poses (x, y, yaw), shape (m, 3), from which the arm reaches world_T_tcp.
 
     With a horizontal approach component the joint-1 axis lies on the line through the grasp
-    point against that component, at distances sampled across the reachable band; the base faces
-    the target, or faces away for the reaching-over-the-top variant. A vertical approach samples
-    headings on the circle around the grasp point. Empty when nothing reaches. Deterministic for
-    a given rng state.
+    point against that component, at distances stratified across the reachable band; the base
+    faces the target, or faces away for the reaching-over-the-top variant (which gets only
+    OVER_THE_TOP_SHARE of the placements unless the facing one runs short). A vertical approach
+    samples headings on the circle around the grasp point. Empty when nothing reaches.
+    Deterministic for a given rng state.
     """
     target = _check_transform(world_T_tcp, "world_T_tcp")
     n = _check_count(n, "n")
@@ -433,8 +554,9 @@ def grasp_configurations(world_T_tcp, n_base: int, rng: np.random.Generator) -> 
     target = _check_transform(world_T_tcp, "world_T_tcp")
     n_base = _check_count(n_base, "n_base")
     rng = _check_rng(rng)
-    configs = [q for _, qs in _candidate_solutions(target, n_base, rng) for q in qs]
-    if not configs:
+    found = _candidate_solutions(target, n_base, rng)
+    if not found:
         return []
-    error = np.abs(world_T_tcp_batch(np.array(configs)) - target).reshape(len(configs), -1)
-    return [q for q, err in zip(configs, error.max(axis=1), strict=True) if err <= 1e-9]
+    configs = np.concatenate([qs for _, qs in found])
+    error = np.abs(world_T_tcp_batch(configs) - target).reshape(len(configs), -1).max(axis=1)
+    return list(configs[error <= 1e-9])

@@ -12,9 +12,10 @@ in the paper's experiments.
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
-import tempfile
+import sys
 import time
 from collections.abc import Iterable, Mapping
 from dataclasses import asdict, dataclass, field
@@ -23,8 +24,10 @@ from typing import Protocol
 
 import numpy as np
 
+from cell import kinematics
 from cell.kinematics import grasp_configurations
 from planners.csp import Label, Variable
+from scenarios.files import write_bytes_atomic
 from scenarios.geometry import assembly_mass_com, part_lowest_z
 from scenarios.grasps import grasp_is_stable
 from scenarios.poses import Pose, axis_angle_quat
@@ -266,6 +269,8 @@ def cache_key(task: Task, params: DomainParams, salt: str = "") -> str:
     h.update(json.dumps(asdict(params), sort_keys=True).encode())
     h.update(f"{DOMAIN_FORMAT}:{salt}".encode())
     h.update(YOUBOT_XML.read_bytes())
+    for module in (kinematics, sys.modules[__name__]):
+        h.update(Path(module.__file__).read_bytes())
     return h.hexdigest()[:32]
 
 
@@ -277,15 +282,9 @@ def _save(path: Path, domains: Mapping[str, Domain]) -> None:
         "stats": [asdict(domains[n].stats) for n in names],
     }
     arrays = {f"c{i}": domains[n].configs for i, n in enumerate(names)}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    buffer = io.BytesIO()
+    np.savez(buffer, meta=np.array(json.dumps(meta)), **arrays)
+    write_bytes_atomic(path, buffer.getvalue())
 
 
 def _load(path: Path) -> dict[str, Domain] | None:

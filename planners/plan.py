@@ -6,7 +6,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -16,6 +15,7 @@ import numpy as np
 from planners.csp import Label, Variable
 from planners.domains import task_variables
 from scenarios.errors import InputError, PlanFileError
+from scenarios.files import write_json_atomic
 from scenarios.poses import Pose
 from scenarios.task import Task
 from scenarios.taskfile import dumps_task
@@ -124,21 +124,6 @@ class Plan:
                 for link in self.links
             ],
         }
-
-
-def write_json_atomic(path: str | os.PathLike, payload) -> None:
-    """Write JSON whole or not at all: a temporary file in the same folder, then rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            json.dump(payload, f, indent=1)
-            f.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def save_plan(plan: Plan, path: str | os.PathLike) -> None:

@@ -9,14 +9,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 import tomllib
 from pathlib import Path
 
 import numpy as np
 
 from scenarios.errors import InputError, TaskFileError
+from scenarios.files import write_text_atomic
 from scenarios.poses import Pose, rpy_to_quat
 from scenarios.task import (
     GEOM_SIZE_LEN,
@@ -294,15 +293,4 @@ def dumps_task(task: Task) -> str:
 
 def write_task(task: Task, path) -> None:
     """Write the task file whole or not at all (temporary file in the same folder, renamed)."""
-    path = Path(path)
-    text = dumps_task(task)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text_atomic(path, dumps_task(task))

@@ -10,11 +10,9 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 import os
 import statistics
-import tempfile
 import textwrap
 import time
 from collections import Counter
@@ -25,7 +23,9 @@ from typing import Any
 
 import numpy as np
 
+from scenarios import files
 from scenarios.errors import InfeasibleError, InputError
+from scenarios.files import write_text_atomic
 from scripts.sweep import Progress, RunFn, RunSpec, run_sweep, sanitize
 
 TABLE1_TASKS = ("simple-chair", "chair")
@@ -380,29 +380,8 @@ def histogram_cell(hist: Mapping[str, int], runs: int) -> str:
     return ", ".join(f"{k}: {n}" for k, n in hist.items()) + f" (of {runs})"
 
 
-def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
-    """Write a file whole or not at all: a temporary file in the same folder, then rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
-
-
-def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
-    return write_bytes_atomic(path, text.encode())
-
-
 def write_json_atomic(path: str | os.PathLike, payload: Any) -> Path:
-    return write_text_atomic(path, json.dumps(sanitize(payload), indent=1, allow_nan=False) + "\n")
+    return files.write_json_atomic(path, sanitize(payload))
 
 
 def csv_text(columns: Sequence[str], rows: Iterable[Mapping[str, Any]]) -> str:

@@ -6,7 +6,6 @@ import argparse
 import contextlib
 import dataclasses
 import json
-import math
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -117,7 +116,8 @@ def plan_from_args(args: argparse.Namespace):
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    from planners.plan import save_plan, write_json_atomic
+    from planners.plan import save_plan
+    from scenarios.files import write_json_atomic
     from scripts.report import planning_report
 
     start = time.monotonic()
@@ -150,9 +150,9 @@ def _check_report_path(path: str | None) -> None:
 
 
 def _finish_run(args, task, report: dict, execution, video_path) -> int:
-    from planners.plan import write_json_atomic
+    from scenarios.files import write_json_atomic
 
-    report["execution"] = _json_safe(execution.report())
+    report["execution"] = execution.report()
     report["video"] = str(video_path) if video_path and Path(video_path).exists() else None
     if args.report:
         write_json_atomic(args.report, report)
@@ -165,17 +165,6 @@ def _finish_run(args, task, report: dict, execution, video_path) -> int:
         + (f"; {execution.failure}" if execution.failure else ""),
     )
     return EXIT_OK if execution.success else EXIT_FAILED
-
-
-def _json_safe(value):
-    """NaN and infinities become null: the report stays valid JSON."""
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _json_safe(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json_safe(v) for v in value]
-    return value
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -216,6 +205,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 def cmd_execute(args: argparse.Namespace) -> int:
     from planners.execution import CellSession, execute_plan
     from planners.plan import load_plan
+    from scripts.report import plan_report
 
     start = time.monotonic()
     _check_report_path(args.report)
@@ -229,33 +219,9 @@ def cmd_execute(args: argparse.Namespace) -> int:
     _say(args, f"plan for {task.name}: {plan.regrasps} regrasps, {plan.handoffs} hand-offs")
     with _video_writer(args.video) as video:
         execution = execute_plan(task, plan, seed=plan.seed, video=video, session=CellSession(task))
-    report = {
-        "task": task.name,
-        "planner": plan.planner,
-        "seed": plan.seed,
-        "robots": task.robots,
-        "operations": len(task.sequence),
-        "variables": len(plan.values),
-        "transfers_total": len(plan.links),
-        "transfers_solved": len(plan.links) - plan.regrasps,
-        "regrasps": plan.regrasps,
-        "handoffs": plan.handoffs,
-        "domain_sizes": {},
-        "timings": {
-            "domains_s": None,
-            "first_solution_s": None,
-            "best_solution_s": None,
-            "algorithm1_s": None,
-            "regrasp_s": None,
-            "planning_s": None,
-            "motion_s": execution.motion_s,
-            "execution_s": execution.execution_s,
-            "total_s": time.monotonic() - start,
-        },
-        "profile": [],
-        "collision_checks": 0,
-        "plan": str(args.plan),
-    }
+    report = plan_report(task, plan, total_s=time.monotonic() - start)
+    report["timings"].update(motion_s=execution.motion_s, execution_s=execution.execution_s)
+    report["plan"] = str(args.plan)
     return _finish_run(args, task, report, execution, args.video)
 
 
@@ -357,7 +323,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
         )
         print(format_planners(result), end="")
         if args.out_dir:
-            from planners.plan import write_json_atomic
+            from scenarios.files import write_json_atomic
 
             write_json_atomic(Path(args.out_dir) / f"planners-{args.task}.json", result)
         return EXIT_OK

@@ -27,7 +27,7 @@ def plot_profile(curve, path: str | os.PathLike, title: str | None = None) -> Pa
         raise InputError(
             "plotting the time profile needs matplotlib: pip install matplotlib"
         ) from exc
-    from scripts.bench_tables import write_bytes_atomic
+    from scenarios.files import write_bytes_atomic
 
     times = np.asarray(curve.times, dtype=float)
     values = np.asarray(curve.mean_regrasps, dtype=float)

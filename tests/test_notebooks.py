@@ -7,11 +7,9 @@ frames, outputs in a temporary directory, domains cached in a temporary director
 """
 
 import os
-import sys
 import textwrap
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from scenarios.grasps import MAX_GRASP_THICKNESS, grasp_is_stable
@@ -59,7 +57,16 @@ def run_notebook(name: str, overrides: str, workdir: Path):
 
 def outputs(nb, kind: str) -> list:
     """Every output of one type ('stream', 'display_data', 'execute_result', 'error')."""
-    return [o for c in nb.cells if c.cell_type == "code" for o in c.outputs if o.output_type == kind]
+    return [
+        o for c in nb.cells if c.cell_type == "code" for o in c.outputs if o.output_type == kind
+    ]
+
+
+def peg_grasps(task, name: str) -> list:
+    """The part's grasps end-on into its peg (approach along the part's -z): the pick-up grasps."""
+    grasps = [g for g in task.grasps(name) if g.part_T_tcp.rotation[2, 2] < -0.999]
+    assert grasps, f"{name} has no end-on peg grasp"
+    return grasps
 
 
 def text(nb) -> str:
@@ -91,9 +98,7 @@ def test_plan_and_execute_runs_stairs_1_with_a_short_video(kernel_env):
         assert any(line.split()[:1] == [planner] for line in printed.splitlines())
     video = out / "stairs-1.mp4"
     assert video.is_file() and video.stat().st_size > 1000
-    assert "<video" in "".join(
-        o["data"].get("text/html", "") for o in outputs(nb, "display_data")
-    )
+    assert "<video" in "".join(o["data"].get("text/html", "") for o in outputs(nb, "display_data"))
     assert images(nb, "image/png") == 2  # the time profile and the final frame
 
 
@@ -132,20 +137,16 @@ def test_table_task_file_fits_the_youbot():
         assert tip[2] - 2 * panel.size[2] >= 0.030  # the peg rises >= 30 mm above the panel
         assert part.world_T_initial.pos[2] == pytest.approx(panel.size[2])  # resting flat
         assert 0.02 <= part.mass <= 0.5
+        world_T_tcp = part.world_T_initial @ peg_grasps(task, part.name)[0].part_T_tcp
+        assert world_T_tcp.rotation[2, 2] == pytest.approx(-1.0)  # picked from above
+        assert world_T_tcp.pos[2] <= 0.15
+    top_peg = peg_grasps(task, "top")
     for op in task.operations:
         for name in op.inputs:
-            for part_name in task.assembly_parts(name):
-                if part_name in op.inputs or name == part_name:
-                    world_T_part = task.world_T_part(op, part_name)
-                    assert 0.15 <= world_T_part.pos[2] <= 0.45
-    # the carried half table is stable when held by the top's end-on peg grasp
-    top_peg = [g for g in task.grasps("top") if g.part_T_tcp.rotation[2, 2] < -0.999]
-    assert top_peg
-    op = task.operations[1]
-    assert any(grasp_is_stable(task, "half_table", "top", g, op.world_T_goal) for g in top_peg)
-    # that grasp turns horizontal at the operation, at a height the arm reaches sideways
-    world_T_tcp = task.world_T_part(op, "top") @ top_peg[0].part_T_tcp
-    assert abs(world_T_tcp.rotation[2, 2]) < 1e-9
-    assert 0.20 <= world_T_tcp.pos[2] <= 0.40
-    assert np.isfinite(task.cell_size).all()
-    assert sys.executable
+            if name in task.goal:  # a part (not an assembly) joins here: its pick-up grasp
+                world_T_tcp = task.world_T_part(op, name) @ peg_grasps(task, name)[0].part_T_tcp
+                assert abs(world_T_tcp.rotation[2, 2]) < 1e-9  # turned horizontal
+                assert 0.20 <= world_T_tcp.pos[2] <= 0.40  # a side grasp the arm reaches
+    # the robot holding the top carries the half table by that grasp to the second operation
+    carry = task.operations[1].world_T_goal
+    assert any(grasp_is_stable(task, "half_table", "top", g, carry) for g in top_peg)
