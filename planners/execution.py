@@ -261,7 +261,17 @@ def frame_callback(video, renderer_factory=None) -> FrameSink | None:
     return FrameSink(video, renderer_factory=renderer_factory)
 
 
-def run_physics(world, sched, params, frame, video, viewer, speedup, max_video_s):
+def task_camera(task: Task):
+    """A video camera framing the task's work: operation sites, parts' resting places and the
+    hand-off location (the parking edge is left out)."""
+    from cell.render import work_area_camera
+
+    points = [op.world_T_goal.pos for op in task.operations]
+    points += [p.world_T_initial.pos for p in task.parts] + [task.handoff.pos]
+    return work_area_camera(points)
+
+
+def run_physics(world, sched, params, frame, video, viewer, speedup, max_video_s, camera=None):
     """execute_schedule with the video/viewer frame sink set up and closed around it."""
     params = params or ExecutionParams()
     handle = open_viewer(world) if viewer is True else viewer or None
@@ -276,7 +286,11 @@ def run_physics(world, sched, params, frame, video, viewer, speedup, max_video_s
             expected_sim_s(sched.schedule, params),
         )
         params = replace(params, frame_every=every)
-        sink = FrameSink(video, handle, speedup)
+        from cell.render import Renderer
+
+        sink = FrameSink(
+            video, handle, speedup, renderer_factory=lambda w: Renderer(w, camera=camera)
+        )
     try:
         return execute_schedule(world, sched.schedule, params, sink)
     finally:
@@ -318,7 +332,15 @@ def execute_plan(
     except InfeasibleError as exc:
         return failed_before_physics(str(exc), time.perf_counter() - clock)
     record = run_physics(
-        session.world, sched, execution_params, frame, video, viewer, speedup, max_video_s
+        session.world,
+        sched,
+        execution_params,
+        frame,
+        video,
+        viewer,
+        speedup,
+        max_video_s,
+        task_camera(task),
     )
     return judge_record(task, record, sched, allocation)
 
@@ -390,6 +412,7 @@ def run_task(
     viewer=False,
     speedup: float = 1.0,
     max_video_s: float | None = None,
+    plan_progress: Callable[[int, float], None] | None = None,
     **plan_kwargs,
 ) -> RunResult:
     """plan_task + allocate + schedule + motion + execute, replanning on a move without path.
@@ -417,6 +440,7 @@ def run_task(
             time_limit=time_limit,
             patience=patience,
             cache=excl,
+            progress=plan_progress,
             **plan_kwargs,
         )
         planning_s += time.perf_counter() - t0
@@ -461,7 +485,15 @@ def run_task(
         motion_s += time.perf_counter() - t1
         say(f"scheduled {len(sched.moves)} moves in {sched.motion_s:.2f} s; running physics")
         record = run_physics(
-            session.world, sched, execution_params, None, video, viewer, speedup, max_video_s
+            session.world,
+            sched,
+            execution_params,
+            None,
+            video,
+            viewer,
+            speedup,
+            max_video_s,
+            task_camera(task),
         )
         execution = judge_record(task, record, sched, allocation)
         execution = _with_motion_s(execution, motion_s)

@@ -189,6 +189,10 @@ def cmd_run(args: argparse.Namespace) -> int:
             params=DomainParams(base_samples=args.base_samples),
             video=video,
             progress=None if args.quiet else lambda m: _say(args, m),
+            plan_progress=_progress(args.quiet),
+            viewer=args.viewer,
+            speedup=args.speedup,
+            max_video_s=args.max_video_s,
         )
     if result.planning is None:
         raise InfeasibleError(result.execution.failure or "planning failed")
@@ -218,7 +222,16 @@ def cmd_execute(args: argparse.Namespace) -> int:
     plan = load_plan(args.plan, task)
     _say(args, f"plan for {task.name}: {plan.regrasps} regrasps, {plan.handoffs} hand-offs")
     with _video_writer(args.video) as video:
-        execution = execute_plan(task, plan, seed=plan.seed, video=video, session=CellSession(task))
+        execution = execute_plan(
+            task,
+            plan,
+            seed=plan.seed,
+            video=video,
+            session=CellSession(task),
+            viewer=args.viewer,
+            speedup=args.speedup,
+            max_video_s=args.max_video_s,
+        )
     report = plan_report(task, plan, total_s=time.monotonic() - start)
     report["timings"].update(motion_s=execution.motion_s, execution_s=execution.execution_s)
     report["plan"] = str(args.plan)
@@ -397,6 +410,28 @@ def _add_bench_parser(sub) -> None:
     p.set_defaults(func=cmd_bench)
 
 
+def _positive_float(text: str) -> float:
+    value = _nonnegative_float(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be > 0")
+    return value
+
+
+def _add_execution_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--video", default=None, metavar="FILE.mp4|.gif", help="record headless")
+    p.add_argument(
+        "--max-video-s",
+        type=_positive_float,
+        default=30.0,
+        metavar="S",
+        help="longest video: frames are thinned to fit (default 30 s)",
+    )
+    p.add_argument(
+        "--speedup", type=_positive_float, default=1.0, help="video/viewer time x real time"
+    )
+    p.add_argument("--viewer", action="store_true", help="MuJoCo's viewer (needs a display)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="assembly-cell",
@@ -420,7 +455,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="plan, schedule, execute in physics, report")
     _add_planning_options(p)
-    p.add_argument("--video", default=None, metavar="FILE.mp4|.gif")
+    _add_execution_options(p)
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("execute", help="execute a saved plan in physics")
@@ -428,9 +463,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--task", default=None, help="task file the plan was made for (default: its name)"
     )
-    p.add_argument("--video", default=None, metavar="FILE.mp4|.gif")
     p.add_argument("--report", default=None, metavar="R.json")
     p.add_argument("--quiet", action="store_true")
+    _add_execution_options(p)
     p.set_defaults(func=cmd_execute)
 
     _add_bench_parser(sub)

@@ -1,4 +1,5 @@
-"""YouBot kinematics: FK by hand, IK round trips, unreachable poses, base placement, bad input."""
+"""YouBot kinematics: FK by hand, IK round trips (scalar and batch), unreachable poses, base
+placement (line, circle, over-the-top share), bad input."""
 
 import math
 
@@ -124,6 +125,52 @@ def roll_about_approach(base_T_tcp, angle):
     return base_T_tcp @ np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
 
 
+def test_batch_ik_agrees_with_scalar_ik():
+    """arm_ik_batch lists, pose by pose, exactly arm_ik's solutions in arm_ik's order."""
+    rng = np.random.default_rng(7)
+    poses = [
+        k.arm_base_T_tcp_matrix(rng.uniform(k.HARDWARE_LOWER, k.HARDWARE_UPPER))
+        for _ in range(1500)
+    ]
+    candle = np.array([k.Q1_ZERO, k.Q2_ZERO, k.Q3_ZERO, k.Q4_ZERO, k.Q5_ZERO])
+    straight_elbow = np.array([2.6, 1.3, k.Q3_ZERO, 1.4, 2.9])
+    far = np.eye(4)
+    far[:3, 3] = [0.8, 0.0, 0.3]
+    on_axis_down = np.diag([1.0, -1.0, -1.0, 1.0])
+    on_axis_down[:3, 3] = [k.JOINT1_OFFSET[0], 0.0, 0.1]
+    q_arm = np.array([2.6, 1.3, -1.2, 1.4, 2.9])
+    in_gap = roll_about_approach(k.arm_base_T_tcp_matrix(q_arm), q_arm[4] - 6.0)
+    poses += [
+        k.arm_base_T_tcp_matrix(candle),
+        k.arm_base_T_tcp_matrix(straight_elbow),
+        far,
+        on_axis_down,
+        in_gap,
+    ]
+    solutions, index = k.arm_ik_batch(np.array(poses))
+    assert solutions.shape == (len(index), 5)
+    assert np.all(np.diff(index) >= 0)
+    counts = []
+    for i, pose in enumerate(poses):
+        scalar = k.arm_ik(pose)
+        batch = solutions[index == i]
+        assert len(batch) == len(scalar)
+        for a, b in zip(batch, scalar, strict=True):
+            assert np.abs(a - b).max() <= 1e-12
+        counts.append(len(scalar))
+    assert counts[-3] == 0, "out of reach"
+    assert counts[-4] >= 1, "straight elbow reached"
+    assert {0, 1, 2} <= set(counts), "no, one and several solutions all exercised"
+    empty, none = k.arm_ik_batch(np.zeros((0, 4, 4)))
+    assert empty.shape == (0, 5) and none.shape == (0,)
+
+
+def test_every_hardware_range_is_narrower_than_a_turn():
+    """The IK keeps one 2 pi alternative per joint: correct only while no range spans a turn."""
+    span = k.HARDWARE_UPPER - k.HARDWARE_LOWER
+    assert np.all(span < 2 * np.pi - 1e-6)
+
+
 def test_joint5_gap_is_unreachable_on_that_branch():
     """Joint 5 covers 0.1106..5.6416 rad: a roll needing q5 in the gap fails on this branch
     (rolling the TCP by d about its approach turns q5 into q5 - d); the over-the-top branch
@@ -180,6 +227,51 @@ def test_top_grasp_bases_sample_the_circle():
     assert np.ptp(np.unwrap(np.sort(bearings))) > np.pi, "headings spread around the point"
 
 
+def over_the_top(target_xy, bases) -> np.ndarray:
+    """Whether each base reaches over the top: the target lies behind its joint-1 axis."""
+    heading = np.c_[np.cos(bases[:, 2]), np.sin(bases[:, 2])]
+    axes = bases[:, :2] + k.JOINT1_FORWARD * heading
+    return np.sum((np.asarray(target_xy) - axes) * heading, axis=1) < 0
+
+
+def test_placement_sampler_property_every_solution_reaches_its_target():
+    """Over random reachable targets: the placements base_placements draws are those
+    grasp_configurations solves, every solution at each is kept (the scalar ik_for_base
+    agrees), each lies within the limits and reaches the target by FK, and the budget of
+    placements is met for nearly every target."""
+    rng = np.random.default_rng(11)
+    trials, full = 60, 0
+    for trial in range(trials):
+        target = k.world_T_tcp_matrix(random_config(rng))
+        n = int(rng.integers(1, 13))
+        configs = k.grasp_configurations(target, n, np.random.default_rng(trial))
+        bases = k.base_placements(target, n, np.random.default_rng(trial))
+        assert 1 <= len(bases) <= n
+        full += len(bases) == n
+        expected = [q for base in bases for q in k.ik_for_base(target, base)]
+        assert len(configs) == len(expected) >= len(bases)
+        for got, want in zip(configs, expected, strict=True):
+            assert np.abs(got - want).max() <= 1e-12
+            assert k.in_hardware_limits(got[3:])
+            assert_same_transform(k.world_T_tcp_matrix(got), target)
+    assert full >= 0.9 * trials
+
+
+def test_over_the_top_takes_a_small_share_unless_facing_fails():
+    n = 24
+    bases = k.base_placements(TOP, n, np.random.default_rng(0))
+    assert len(bases) == n
+    over = over_the_top(TOP.pos[:2], bases)
+    assert over.sum() == max(1, round(n * k.OVER_THE_TOP_SHARE)) < n / 2
+    assert not over[: n - over.sum()].any(), "facing placements first"
+    assert not over_the_top(TOP.pos[:2], k.base_placements(TOP, 1, np.random.default_rng(0)))[0]
+    # joint 5 would need 6.0 rad (its gap) facing the target; over the top turns it by pi
+    q = np.array([0.0, 0.0, 0.0, 2.6, 1.3, -1.2, 1.4, 0.3])
+    in_gap = roll_about_approach(k.world_T_tcp_matrix(q), q[7] - 6.0)
+    bases = k.base_placements(in_gap, 6, np.random.default_rng(0))
+    assert len(bases) == 6 and over_the_top(in_gap[:2, 3], bases).all()
+
+
 def test_unreachable_target_has_no_placement():
     high = Pose([0.0, 0.0, 1.2], rpy_to_quat(np.pi, 0.0, 0.0))
     assert len(k.base_placements(high, 5, np.random.default_rng(0))) == 0
@@ -198,6 +290,10 @@ def test_unreachable_target_has_no_placement():
         lambda: k.arm_ik(np.eye(3)),
         lambda: k.arm_ik(np.full((4, 4), np.nan)),
         lambda: k.arm_ik("pose"),
+        lambda: k.arm_ik_batch(np.eye(4)),
+        lambda: k.arm_ik_batch(np.zeros((2, 4, 4))),
+        lambda: k.arm_ik_batch(np.full((1, 4, 4), np.nan)),
+        lambda: k.arm_ik_batch("poses"),
         lambda: k.base_placements(SIDE, 0, np.random.default_rng(0)),
         lambda: k.base_placements(SIDE, 3, 42),
         lambda: k.grasp_configurations(SIDE, 2.5, np.random.default_rng(0)),

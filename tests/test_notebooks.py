@@ -35,7 +35,6 @@ def kernel_env(tmp_path, monkeypatch):
     path = os.environ.get("PYTHONPATH")
     monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(ROOT), *([path] if path else [])]))
     monkeypatch.setenv("ASSEMBLY_CELL_CACHE", str(tmp_path / "cache"))
-    monkeypatch.setenv("MPLBACKEND", "agg")
     return tmp_path
 
 
@@ -77,7 +76,6 @@ def images(nb, mime: str) -> int:
     return sum(mime in o.get("data", {}) for o in outputs(nb, "display_data"))
 
 
-@pytest.mark.slow
 def test_plan_and_execute_runs_stairs_1_with_a_short_video(kernel_env):
     out = kernel_env / "out"
     nb = run_notebook(
@@ -86,7 +84,7 @@ def test_plan_and_execute_runs_stairs_1_with_a_short_video(kernel_env):
         TASK = "stairs-1"
         PATIENCE = 1.0
         TIME_LIMIT = 20.0
-        FRAME_EVERY = 4000
+        MAX_VIDEO_S = 1.0
         OUT_DIR = {str(out)!r}
         """,
         kernel_env,
@@ -102,7 +100,6 @@ def test_plan_and_execute_runs_stairs_1_with_a_short_video(kernel_env):
     assert images(nb, "image/png") == 2  # the time profile and the final frame
 
 
-@pytest.mark.slow
 def test_custom_task_writes_the_shipped_table_and_builds_it(kernel_env):
     out = kernel_env / "out"
     nb = run_notebook(
