@@ -19,3 +19,5 @@ python3 -m venv .venv
 
 mkdir -p out
 .venv/bin/assembly-cell tasks
+.venv/bin/assembly-cell run stairs-1 --report out/stairs-1.json --video out/stairs-1.mp4 \
+  --max-video-s 20
