@@ -454,26 +454,17 @@ def _reach_band(w: float, phi: float, sign: float) -> tuple[float, float] | None
     return (lo, hi) if hi > lo else None
 
 
-OVER_THE_TOP_SHARE = 0.125
-"""Share of a grasp's base placements given to reaching over the top (when n >= 2).
-
-That variant turns the base away from the target and bends the arm back over itself: the TCP
-then lies behind the joint-1 axis, over the robot's own chassis (0.45 m of it is behind that
-axis), so it is rarely collision-free (none of ~4500 such chair-task samples were). It keeps
-at least one placement, and takes more only when the facing variant runs short.
-"""
-_TRIES_PER_PLACEMENT = 8  # candidates per requested placement and variant, one batch IK
-_MIN_TRIES = 64
+_TRIES_PER_PLACEMENT = 4  # candidates per requested placement and variant, one batch IK
 
 
 def _placement_candidates(target: np.ndarray, tries: int, rng: np.random.Generator):
-    """Candidate bases (M, 3) stratified over the reachable band of both placement variants,
-    and whether each reaches over the top (M,); facing candidates first, by distance."""
+    """Candidate bases (M, 3) stratified over the reachable band of both placement variants:
+    facing the target first, then over the top, each by distance."""
     grasp_xy = target[:2, 3]
     a = target[:3, 2]
     ah = math.hypot(a[0], a[1])
     w = target[2, 3] - JOINT1_HEIGHT
-    bases, over = [np.empty((0, 3))], [np.empty(0, dtype=bool)]
+    bases = [np.empty((0, 3))]
     for over_top in (False, True):
         sign = -1.0 if over_top else 1.0
         if ah > PLANE_TOL:
@@ -500,33 +491,23 @@ def _placement_candidates(target: np.ndarray, tries: int, rng: np.random.Generat
                 axis=1,
             )
         )
-        over.append(np.full(tries, over_top))
-    return np.concatenate(bases), np.concatenate(over)
-
-
-def _spread(indices: np.ndarray, count: int) -> np.ndarray:
-    """`count` of the indices, evenly spread: the middle one of each of `count` equal strata."""
-    return indices[(2 * np.arange(count) + 1) * len(indices) // (2 * count)]
+    return np.concatenate(bases)
 
 
 def _candidate_solutions(target: np.ndarray, n: int, rng: np.random.Generator):
     """Up to n (base (3,), configurations (k, 8)) pairs spread over the reachable band.
 
-    One vectorised IK over 8 n candidates per variant; of those that reach, the over-the-top
-    variant gets OVER_THE_TOP_SHARE of the n placements and the facing variant the rest, either
-    making up for the other when it runs short.
+    One vectorised IK over 4 n stratified candidates per variant; of those that reach (facing
+    first, then over the top, each by distance), n evenly spaced ones are kept.
     """
-    tries = max(_TRIES_PER_PLACEMENT * n, _MIN_TRIES)
-    bases, over = _placement_candidates(target, tries, rng)
+    tries = _TRIES_PER_PLACEMENT * n
+    bases = _placement_candidates(target, tries, rng)
     configs, index = _arm_ik_batch(_arm_base_T_targets(target, bases))
     reached = np.unique(index)
-    facing, over_top = reached[~over[reached]], reached[over[reached]]
-    quota = max(1, round(n * OVER_THE_TOP_SHARE)) if n > 1 else 0
-    n_facing = min(len(facing), n - min(len(over_top), quota))
-    n_over = min(len(over_top), n - n_facing)
-    picks = np.concatenate([_spread(facing, n_facing), _spread(over_top, n_over)])
+    if len(reached) > n:
+        reached = reached[np.round(np.linspace(0, len(reached) - 1, n)).astype(int)]
     full = np.concatenate([bases[index], configs], axis=1)
-    return [(bases[i], full[index == i]) for i in picks.tolist()]
+    return [(bases[i], full[index == i]) for i in reached.tolist()]
 
 
 def base_placements(world_T_tcp, n: int, rng: np.random.Generator) -> np.ndarray:
@@ -534,8 +515,7 @@ def base_placements(world_T_tcp, n: int, rng: np.random.Generator) -> np.ndarray
 
     With a horizontal approach component the joint-1 axis lies on the line through the grasp
     point against that component, at distances stratified across the reachable band; the base
-    faces the target, or faces away for the reaching-over-the-top variant (which gets only
-    OVER_THE_TOP_SHARE of the placements unless the facing one runs short). A vertical approach
+    faces the target, or faces away for the reaching-over-the-top variant. A vertical approach
     samples headings on the circle around the grasp point. Empty when nothing reaches.
     Deterministic for a given rng state.
     """
