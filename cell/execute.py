@@ -329,7 +329,7 @@ class _Runner:
             span = max(mv.path.duration + mv.settle_s for mv in step.moves)
             self.advance(span, [(mv.robot, mv.path) for mv in step.moves])
         elif isinstance(step, Grasp):
-            self.grasp(step.robot, step.part)
+            self.grasp(step.robot, step.part, step.gripper_T_part)
             self.advance(self.p.grip_s)
         elif isinstance(step, Release):
             self.release(step.robot, step.part)

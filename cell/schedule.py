@@ -85,11 +85,17 @@ class Parallel:
 
 @dataclass(frozen=True)
 class Grasp:
-    """Robot `robot` takes `part`: the gripper-part weld turns on where they are, fingers close."""
+    """Robot `robot` takes `part`: the gripper-part weld turns on, fingers close.
+
+    With `gripper_T_part` (the planned grasp, arm_link_5 frame) the magnet seats the part in
+    that grasp, as closing fingers centre a part between them; without it the weld keeps
+    whatever relative pose the two have at that moment.
+    """
 
     robot: int
     part: str
     name: str = ""
+    gripper_T_part: Pose | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "robot", _check_robot(self.robot, "Grasp.robot"))

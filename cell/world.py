@@ -50,6 +50,7 @@ FINGER_OPEN = 0.0115
 PART_CONTYPE = 2
 PART_CONAFFINITY = 1 | 2 | 4
 MAGNET_SOLREF = (0.004, 1.0)
+MAGNET_SOLIMP = (0.99, 0.999, 0.001)
 DEFAULT_CELL_SIZE = (6.0, 6.0)
 PARKING_INSET = 0.45
 PARKING_SPACING = 1.0
@@ -303,6 +304,7 @@ class World:
                     body2=part_bodies[p.name],
                     active="false",
                     solref=list(MAGNET_SOLREF),
+                    solimp=list(MAGNET_SOLIMP),
                 )
         for a, b in pairs:
             a_T_b = goal[a].inverse() @ goal[b]
@@ -313,6 +315,7 @@ class World:
                 body2=part_bodies[b],
                 active="false",
                 solref=list(MAGNET_SOLREF),
+                solimp=list(MAGNET_SOLIMP),
                 relpose=[*a_T_b.pos.tolist(), *a_T_b.quat.tolist()],
             )
         model = mujoco.MjModel.from_xml_string(root.to_xml_string(), assets=root.get_assets())

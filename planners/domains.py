@@ -52,7 +52,7 @@ class DomainChecker(Protocol):
 class DomainParams:
     """How densely grasping configurations are sampled; part of the cache key."""
 
-    base_samples: int = 6
+    base_samples: int = 24
     sampling_seed: int = 0
 
 

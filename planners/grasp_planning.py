@@ -75,6 +75,7 @@ def plan_task(
     cache: DomainCache | None = None,
     progress: Callable[[int, float], None] | None = None,
     max_handoff_steps: int = 3,
+    local_search: str = "min-conflicts",
 ) -> PlanningResult:
     """Plan grasps for every operation, then a hand-off chain for every remaining regrasp."""
     if planner not in PLANNERS:
@@ -88,7 +89,12 @@ def plan_task(
         grasp_plan = naive(problem, time_limit=time_limit, progress=progress)
     else:
         grasp_plan = anytime(
-            problem, time_limit=time_limit, patience=patience, seed=seed, progress=progress
+            problem,
+            time_limit=time_limit,
+            patience=patience,
+            seed=seed,
+            local_search=local_search,
+            progress=progress,
         )
     assignment = grasp_plan.require()
     csp = problem.csp

@@ -616,7 +616,11 @@ class Scheduler:
         part = e.holding.label.part
         exclude = exclude_key_variable(e.variable, e.holding.config)
         self.approach(cell, e.robot, e.holding.config, part, f"{op.name}: robot {e.robot}", exclude)
-        self.steps.append(Grasp(e.robot, part, f"{op.name}: robot {e.robot} grasps {part}"))
+        grasp = self.task.grasps(part)[e.holding.label.grasp]
+        gripper_T_part = Pose((0.0, 0.0, TCP_OFFSET)) @ grasp.part_T_tcp.inverse()
+        self.steps.append(
+            Grasp(e.robot, part, f"{op.name}: robot {e.robot} grasps {part}", gripper_T_part)
+        )
         cell.take(e.robot, part, {part: cell.resting[part]})
         lift = self.lift_pose(cell, e.robot, e.holding.config)
         if lift is None:

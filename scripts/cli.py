@@ -105,6 +105,7 @@ def plan_from_args(args: argparse.Namespace):
         params=DomainParams(base_samples=args.base_samples),
         cache=cache,
         progress=_progress(args.quiet),
+        local_search=args.local_search,
     )
     _say(
         args,
@@ -187,6 +188,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             session=session,
             cache=DomainCache(Path(args.cache_dir) if args.cache_dir else None),
             params=DomainParams(base_samples=args.base_samples),
+            local_search=args.local_search,
             video=video,
             progress=None if args.quiet else lambda m: _say(args, m),
             plan_progress=_progress(args.quiet),
@@ -284,9 +286,16 @@ def _add_planning_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--base-samples",
         type=_positive_int,
-        default=6,
+        default=24,
         metavar="N",
-        help="base placements sampled per grasp when building domains (default 6)",
+        help="base placements sampled per grasp when building domains (default 24)",
+    )
+    p.add_argument(
+        "--local-search",
+        choices=("min-conflicts", "backtracking"),
+        default="min-conflicts",
+        help="anytime's LOCALSEARCH: the paper's min-conflicts, or complete backtracking "
+        "(Proposition 2: fewest regrasps, slower)",
     )
     p.add_argument("--cache-dir", default=None, help="domain cache folder")
     p.add_argument("--report", default=None, metavar="R.json")

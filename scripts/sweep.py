@@ -42,7 +42,7 @@ class RunSpec:
     seed: int
     time_limit: float | None = None
     patience: float | None = None
-    base_samples: int = 6
+    base_samples: int = 24
     robots: int | None = None
 
     @property

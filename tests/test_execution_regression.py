@@ -75,14 +75,6 @@ def test_stairs_2_is_built(stairs):
     }
 
 
-FASTEN = pytest.mark.xfail(
-    raises=AssertionError,
-    strict=True,
-    reason="chairs now plan (new geometry) but a fasten step is 6 mm / 2.1 deg out of tolerance",
-)
-CHAIR = pytest.mark.xfail(
-    run=False, reason="as simple-chair, and 35 s: not run to keep the suite's time budget"
-)
 GRID = pytest.mark.xfail(
     run=False,
     reason="grid-2x2: released robots folded over their own chassis cannot back off; after "
@@ -93,8 +85,8 @@ GRID = pytest.mark.xfail(
 @pytest.mark.parametrize(
     "name",
     [
-        pytest.param("simple-chair", marks=FASTEN),
-        pytest.param("chair", marks=CHAIR),
+        "simple-chair",
+        "chair",
         pytest.param("grid-2x2", marks=GRID),
     ],
 )

@@ -28,10 +28,22 @@ def stairs2():
     return task, CollisionChecker(World(task))
 
 
-@pytest.mark.parametrize("planner", ["naive", "anytime"])
-def test_stairs2_plans_without_regrasps_and_verifies(stairs2, cache, planner):
+@pytest.mark.parametrize(
+    "planner, local_search", [("naive", "min-conflicts"), ("anytime", "backtracking")]
+)
+def test_stairs2_plans_without_regrasps_and_verifies(stairs2, cache, planner, local_search):
+    """stairs-2 has a zero-regrasp plan: naive finds it, and so does Algorithm 1 with the
+    complete local search (Proposition 2); min-conflicts may stop short of it."""
     task, checker = stairs2
-    result = plan_task(task, checker, planner=planner, seed=0, patience=2.0, cache=cache)
+    result = plan_task(
+        task,
+        checker,
+        planner=planner,
+        seed=0,
+        patience=2.0,
+        cache=cache,
+        local_search=local_search,
+    )
     plan = result.plan
     assert plan.regrasps == 0 and plan.handoffs == 0
     assert all(link.transfer for link in plan.links)
@@ -153,3 +165,11 @@ def test_unknown_planner_is_bad_input(stairs2, cache):
     task, checker = stairs2
     with pytest.raises(InputError, match="unknown planner"):
         plan_task(task, checker, planner="greedy", cache=cache)
+
+
+def test_naive_finds_the_zero_regrasp_plan_of_simple_chair(cache):
+    task = builtin_task("simple-chair")
+    checker = CollisionChecker(World(task))
+    result = plan_task(task, checker, planner="naive", seed=0, time_limit=120.0, cache=cache)
+    assert result.plan.regrasps == 0 and result.plan.handoffs == 0
+    assert verify_plan(result.plan, task, checker) == []
