@@ -90,6 +90,8 @@ class ScheduleParams:
     clearance_m: float = 0.03
     near_clearance_m: float = 0.01
     near_end_m: float = 0.3
+    unstick_m: float = 0.005
+    lift_reach_m: tuple[float, ...] = (0.0, 0.02, 0.04, 0.07, 0.1)
 
 
 class MotionPlanningError(InfeasibleError):
@@ -556,13 +558,45 @@ class Scheduler:
         ]
         return self.clear_pose(cell, robot, q, offsets, ignore)
 
+    def base_backed(self, cell: _Cell, robot: int, pre: np.ndarray) -> np.ndarray | None:
+        """When the pre-grasp `pre` leaves the open fingers within `near_clearance_m` of
+        something (they still straddle a plate gripped deep on its edge, the arm unable to back
+        off further) and the approach is horizontal: `pre` with the base backed away along the
+        approach, the arm unchanged, clear of it; else None. The planner finds no way into such
+        a narrow pre-grasp; from the backed pose it is a straight base move."""
+        if self.clearance is None:
+            return None
+        others = [cell.q[j] for j in range(len(cell.q)) if j != robot]
+        poses = cell.part_poses(exclude_robot=robot)
+        self.clearance.place(object(), others, poses)
+        if self.clearance.distance(pre) >= self.p.near_clearance_m:
+            return None
+        z = world_T_tcp(pre).rotation[:, 2]
+        if abs(float(z[2])) > 0.3:
+            return None
+        back = z[:2] / float(np.linalg.norm(z[:2]))
+        valid = self._validity(cell, robot)
+        for s in (0.05, 0.1, 0.15):
+            option = np.r_[pre[:2] - s * back, pre[2:]]
+            if not valid(option):
+                continue
+            self.clearance.place(object(), others, poses)
+            if self.clearance.distance(option) >= self.p.near_clearance_m:
+                return option
+        return None
+
     # -- events -------------------------------------------------------------------------------
 
     def approach(self, cell, robot, q_goal, part, name, exclude) -> None:
         """Pre-grasp pose (planned), then straight along the TCP z to q_goal ignoring `part`."""
         pre = self.backed_off(cell, robot, q_goal)
         if pre is not None:
-            self.plan_move(cell, robot, pre, f"{name}: to pre-grasp", exclude=exclude)
+            far = self.base_backed(cell, robot, pre)
+            if far is not None:
+                self.plan_move(cell, robot, far, f"{name}: to pre-grasp", exclude=exclude)
+                self.plan_move(cell, robot, pre, f"{name}: in", exclude=exclude, fine=True)
+            else:
+                self.plan_move(cell, robot, pre, f"{name}: to pre-grasp", exclude=exclude)
         self.straight_tcp_move(
             cell, robot, q_goal, f"{name}: approach", ignore=(part,), exclude=exclude
         )
@@ -622,6 +656,14 @@ class Scheduler:
             Grasp(e.robot, part, f"{op.name}: robot {e.robot} grasps {part}", gripper_T_part)
         )
         cell.take(e.robot, part, {part: cell.resting[part]})
+        name = f"{op.name}: robot {e.robot} lifts {part}"
+        clock, counter = time.perf_counter(), self.checker.counts["motion"]
+        path = self.lift_path(cell, e.robot, e.holding.config)
+        if path is not None:
+            checks = self.checker.counts["motion"] - counter
+            elapsed = time.perf_counter() - clock
+            self._append_move(cell, e.robot, path, name, "cartesian", elapsed, checks)
+            return
         lift = self.lift_pose(cell, e.robot, e.holding.config)
         if lift is None:
             raise MotionPlanningError(
@@ -629,11 +671,42 @@ class Scheduler:
                 f"{op.name}: robot {e.robot} lifts {part}",
                 exclude,
             )
-        name = f"{op.name}: robot {e.robot} lifts {part}"
         if np.allclose(lift[:3], e.holding.config[:3]):
             self.straight_tcp_move(cell, e.robot, lift, name, check=False)
         else:
             self.scripted_move(cell, e.robot, lift, name)
+
+    def lift_path(self, cell: _Cell, robot: int, q: np.ndarray) -> np.ndarray | None:
+        """Waypoints lifting the just-grasped part with the arm, base unchanged: straight up by
+        `unstick_m` (off its floor contact, unchecked), then on a checked straight TCP line up
+        and out, away from the chassis, so that a part lying partly under the chassis front
+        (a flat plate picked near its far edge) comes out from under it; None if no line is
+        valid."""
+        d = self.p.approach_m
+        tcp = world_T_tcp(q)
+        out = tcp.pos[:2] - q[:2]
+        out = out / max(float(np.linalg.norm(out)), 1e-9)
+        valid = self._validity(cell, robot)
+        unstuck = self.shifted_options(q, Pose(tcp.pos + (0.0, 0.0, self.p.unstick_m), tcp.quat))
+        unstuck = [u for u in unstuck[:1] if valid(u)]
+        if not unstuck:
+            return None
+        first = self.cartesian_waypoints(q, unstuck[0])
+        if first is None:
+            return None
+        for reach in self.p.lift_reach_m:
+            for h in (d, 1.5 * d, 0.6 * d):
+                target = Pose(tcp.pos + np.r_[reach * out, h], tcp.quat)
+                for option in self.shifted_options(q, target):
+                    if not valid(option):
+                        continue
+                    line = self.cartesian_waypoints(unstuck[0], option)
+                    if line is None:
+                        continue
+                    rest = self._polyline_valid(list(line), valid, self.p.fine_resolution)
+                    if rest is not None:
+                        return np.concatenate([first, rest[1:]])
+        return None
 
     def lift_pose(self, cell: _Cell, robot: int, q: np.ndarray) -> np.ndarray | None:
         """A valid configuration holding the just-grasped part higher: TCP raised, the base
@@ -643,7 +716,7 @@ class Scheduler:
         away = q[:2] - tcp.pos[:2]
         away = away / max(float(np.linalg.norm(away)), 1e-9)
         valid = self._validity(cell, robot)
-        for back in (0.0, 0.1, 0.2, 0.3, 0.45):
+        for back in (0.0, 0.05, 0.1, 0.2, 0.3, 0.45):
             base = np.r_[q[:2] + back * away, q[2]]
             for h in (d, 1.5 * d, 0.6 * d, 0.3 * d):
                 target = Pose(tcp.pos + (0.0, 0.0, h), tcp.quat)

@@ -308,7 +308,7 @@ def profile_curve(
     points: int = 400,
 ) -> ProfileCurve:
     """Average the runs that ended with `final_regrasps` (default: the most common count, as
-    the paper's Figs. 7, 10, 11 do) on `points` times from 0 to their mean Algorithm 1 time."""
+    the paper's Figs. 7, 10, 11 do) on `points` times from 0 to the end of the longest run."""
     solved = [r for r in results if r.get("solved") and r.get("profile")]
     if not solved:
         raise InfeasibleError(f"no run of {task} found a plan: nothing to draw")
@@ -322,7 +322,8 @@ def profile_curve(
     first = statistics.fmean(float(r["first_solution_s"]) for r in used)
     alg1 = statistics.fmean(float(r["algorithm1_s"]) for r in used)
     alg2 = statistics.fmean(float(r.get("regrasp_s") or 0.0) for r in used)
-    times = np.linspace(0.0, max(alg1, first), max(points, 2))
+    end = max(float(r["algorithm1_s"]) for r in used)
+    times = np.linspace(0.0, max(end, first), max(points, 2))
     totals = {r.get("transfers_total") for r in used}
     return ProfileCurve(
         task=task,

@@ -349,6 +349,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
             write_json_atomic(Path(args.out_dir) / f"planners-{args.task}.json", result)
         return EXIT_OK
+    if which == "execution":
+        from scripts.bench_execution import bench_execution
+
+        result = bench_execution(resolve_task(args.task), seed=args.seed, patience=args.patience)
+        print(json.dumps(result, indent=2))
+        return EXIT_OK
     if which == "motion":
         from scripts.bench_motion import bench_motion
 
@@ -391,7 +397,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 def _add_bench_parser(sub) -> None:
     p = sub.add_parser("bench", help="benchmarks and the paper's experiments")
-    experiments = ("table1", "table2", "profile", "planners", "collisions", "motion")
+    experiments = ("table1", "table2", "profile", "planners", "execution", "collisions", "motion")
     p.add_argument("experiment", choices=experiments)
     p.add_argument("--runs", type=_positive_int, default=None, help="runs per row")
     p.add_argument(
@@ -410,7 +416,7 @@ def _add_bench_parser(sub) -> None:
     p.add_argument(
         "--checkpoints", type=_float_list, default=[90.0, 3600.0], help="table2: seconds"
     )
-    p.add_argument("--task", default="chair", help="profile: the task")
+    p.add_argument("--task", default="chair", help="profile/planners/execution: the task")
     p.add_argument("--final-regrasps", type=int, default=None, help="profile: runs to average")
     p.add_argument("--robots", type=_positive_int, default=None, help="collisions: robots")
     p.add_argument("--n", type=_positive_int, default=20000, help="collisions/motion: samples")

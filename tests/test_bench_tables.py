@@ -117,9 +117,10 @@ def test_profile_curve_averages_the_most_common_final_count():
     assert curve.first_solution_s == pytest.approx(2.0)
     assert curve.algorithm1_s == pytest.approx(5.0)
     assert curve.algorithm2_s == pytest.approx(0.1)
-    assert curve.times.tolist() == pytest.approx(np.linspace(0, 5, 11).tolist())
-    # t = 0, .5 .. 5: run 1 is 4 until 2 s then 1; run 2 is 4 until 4 s then 1.
-    want = [4, 4, 4, 4, 2.5, 2.5, 2.5, 2.5, 1, 1, 1]
+    # The grid runs to the end of the longest run (6 s), so every run reaches its final count.
+    assert curve.times.tolist() == pytest.approx(np.linspace(0, 6, 11).tolist())
+    # t = 0, .6 .. 6: run 1 is 4 until 2 s then 1; run 2 is 4 until 4 s then 1.
+    want = [4, 4, 4, 4, 2.5, 2.5, 2.5, 1, 1, 1, 1]
     assert curve.mean_regrasps.tolist() == pytest.approx(want)
     assert profile_curve("toy", results, final_regrasps=0).runs_used == 1
     with pytest.raises(InputError, match="ended with"):

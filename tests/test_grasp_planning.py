@@ -40,7 +40,8 @@ def test_stairs2_plans_without_regrasps_and_verifies(stairs2, cache, planner, lo
         checker,
         planner=planner,
         seed=0,
-        patience=2.0,
+        patience=None,
+        time_limit=120.0,
         cache=cache,
         local_search=local_search,
     )

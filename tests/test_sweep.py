@@ -53,7 +53,7 @@ def markers(tmp_path: Path) -> Path:
 
 def test_key_is_stable_and_round_trips():
     spec = RunSpec("chair", "naive", 3, 1800.0, None)
-    assert spec.key == "chair|naive|seed=3|limit=1800|patience=none|base=6|robots=none"
+    assert spec.key == "chair|naive|seed=3|limit=1800|patience=none|base=24|robots=none"
     assert RunSpec.from_json(json.loads(json.dumps(spec.to_json()))) == spec
     with pytest.raises(InputError, match="unknown fields"):
         RunSpec.from_json({**spec.to_json(), "colour": 1})
