@@ -430,6 +430,21 @@ def run_task(
     planning_s = motion_s = 0.0
     failed: list[str] = []
     result = None
+
+    def unsuccessful(message: str, attempt: int) -> RunResult:
+        """A run that never reached physics: the failure named, the times so far."""
+        return RunResult(
+            result,
+            failed_before_physics(message, motion_s),
+            tuple(excl.excluded),
+            attempt,
+            planning_s,
+            motion_s,
+            0.0,
+            time.perf_counter() - clock,
+            tuple(failed),
+        )
+
     for attempt in range(max_replans + 1):
         t0 = time.perf_counter()
         result = plan_task(
@@ -453,35 +468,13 @@ def run_task(
             motion_s += time.perf_counter() - t1
             failed.append(exc.move)
             if exc.exclude is None or attempt == max_replans or exc.exclude in excl.excluded:
-                execution = failed_before_physics(str(exc), motion_s)
-                return RunResult(
-                    result,
-                    execution,
-                    tuple(excl.excluded),
-                    attempt,
-                    planning_s,
-                    motion_s,
-                    0.0,
-                    time.perf_counter() - clock,
-                    tuple(failed),
-                )
+                return unsuccessful(str(exc), attempt)
             say(f"no path for '{exc.move}': dropping that configuration, planning grasps again")
             excl.excluded.add(exc.exclude)
             continue
         except InfeasibleError as exc:
             motion_s += time.perf_counter() - t1
-            execution = failed_before_physics(str(exc), motion_s)
-            return RunResult(
-                result,
-                execution,
-                tuple(excl.excluded),
-                attempt,
-                planning_s,
-                motion_s,
-                0.0,
-                time.perf_counter() - clock,
-                tuple(failed),
-            )
+            return unsuccessful(str(exc), attempt)
         motion_s += time.perf_counter() - t1
         say(f"scheduled {len(sched.moves)} moves in {sched.motion_s:.2f} s; running physics")
         record = run_physics(

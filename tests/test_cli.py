@@ -116,3 +116,24 @@ def test_malformed_options_exit_2(argv, capsys, tmp_path, monkeypatch):
         main(argv)
     assert exc.value.code == 2
     assert not (tmp_path / "x.json").exists()
+
+
+def test_execute_replays_a_saved_plan_and_reports(tmp_path, capsys):
+    plan, report = tmp_path / "plan.json", tmp_path / "report.json"
+    assert main(["plan", "stairs-1", "--out", str(plan), "--quiet", "--patience", "1"]) == 0
+    assert main(["execute", str(plan), "--report", str(report), "--quiet"]) == 0
+    rep = json.loads(report.read_text())
+    assert rep.keys() >= REPORT_KEYS and rep["video"] is None
+    execution = rep["execution"]
+    assert execution["success"] is True
+    assert execution["max_position_error_m"] <= 0.005
+    assert execution["max_angle_error_deg"] <= 2.0
+    assert execution["dropped_parts"] == 0 and execution["robot_contacts"] == 0
+    assert execution["steps"] > 0
+
+
+def test_execute_refuses_a_plan_for_another_task(tmp_path, capsys):
+    plan = tmp_path / "plan.json"
+    assert main(["plan", "stairs-1", "--out", str(plan), "--quiet", "--patience", "0"]) == 0
+    assert main(["execute", str(plan), "--task", "stairs-2", "--quiet"]) == 2
+    assert "not for 'stairs-2'" in capsys.readouterr().err
