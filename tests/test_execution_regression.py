@@ -77,8 +77,8 @@ def test_stairs_2_is_built(stairs):
 
 GRID = pytest.mark.xfail(
     run=False,
-    reason="grid-2x2: released robots folded over their own chassis cannot back off; after "
-    "5 replans grasp planning finds no hand-off chain for grid_3 (about 90 s)",
+    reason="grid-2x2: after a cell is assembled, released robots find no path to any parking "
+    "spot and the replans run out (about 100 s)",
 )
 
 
