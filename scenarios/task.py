@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from collections.abc import Mapping
@@ -329,6 +330,10 @@ class Task:
                     )
             sequence.append(op)
         return tuple(sequence)
+
+    def with_robots(self, robots: int) -> Task:
+        """The same task for a team of `robots` (validated: TaskError if too small)."""
+        return dataclasses.replace(self, robots=robots)
 
     def part(self, name: str) -> Part:
         try:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import dataclasses
 import json
 import sys
 import time
@@ -80,7 +79,7 @@ def _say(args: argparse.Namespace, message: str) -> None:
 def _task_with_team(args: argparse.Namespace):
     task = resolve_task(args.task)
     if args.robots is not None:
-        task = dataclasses.replace(task, robots=args.robots)
+        task = task.with_robots(args.robots)
     return task
 
 

@@ -214,3 +214,12 @@ def test_table_inputs_are_checked(tmp_path):
         table2(stairs=(0,), grids=(), out_dir=tmp_path, run_one=fake_run)
     with pytest.raises(InputError):
         table2(checkpoints=(-1.0,), out_dir=tmp_path, run_one=fake_run)
+
+
+def test_plan_run_honours_a_team_size(tmp_path, monkeypatch):
+    from scripts.bench_tables import plan_run
+    from scripts.sweep import RunSpec
+
+    monkeypatch.setenv("ASSEMBLY_CELL_CACHE", str(tmp_path))
+    result = plan_run(RunSpec("stairs-1", "naive", 0, 30.0, None, robots=5))
+    assert result["solved"] and result["regrasps"] == 0

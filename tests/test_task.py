@@ -193,3 +193,12 @@ def test_bad_geoms_are_rejected():
         Geom("mesh", (0.1,))
     with pytest.raises(InputError, match="positive"):
         Geom("box", (0.1, -0.1, 0.1))
+
+
+def test_with_robots_changes_the_team_and_validates_it():
+    task = small_task()
+    bigger = task.with_robots(5)
+    assert bigger.robots == 5 and task.robots == 2
+    assert bigger.sequence == task.sequence
+    with pytest.raises(TaskError, match="team of 1"):
+        task.with_robots(1)
