@@ -52,6 +52,7 @@ class ExecutionParams:
     frame_every: int = 17
     max_sim_s: float = 3600.0
     feedforward: bool = True
+    sleep: bool = True
 
     def __post_init__(self):
         for name in ("grip_s", "fasten_position_m", "fasten_angle_deg", "drop_m", "max_sim_s"):
@@ -135,7 +136,8 @@ class _Runner:
         self.max_steps = int(params.max_sim_s / m.opt.timestep)
         self.part_body = np.array([p.body_id for p in world.parts], dtype=int)
         self.arm_dofs = [np.asarray(r.dof_adr[3:CONFIG_DIM], dtype=int) for r in world.robots]
-        self.weight = -m.opt.gravity * m.body_mass[self.part_body][:, None]
+        self.mass = m.body_mass[self.part_body].copy()
+        self.weight = -m.opt.gravity * self.mass[:, None]
         self.payload: list[tuple[int, np.ndarray, float]] = []
         self._jacp = np.zeros((3, m.nv))
         self.d.qfrc_applied[:] = 0.0
@@ -148,12 +150,18 @@ class _Runner:
         m, d = self.m, self.d
         dt = m.opt.timestep
         n = max(1, math.ceil(duration / dt - 1e-9))
-        acts = [(self.w.robots[i].actuator_ids[:CONFIG_DIM], path) for i, path in tracks]
+        acts = [
+            (np.asarray(self.w.robots[i].actuator_ids[:CONFIG_DIM]), path, self._commands(path, n))
+            for i, path in tracks
+        ]
         for k in range(n):
             if self.steps >= self.max_steps:
                 raise StepFailure(f"physics time budget of {self.p.max_sim_s:g} s used up")
             t = (k + 1) * dt
-            for ids, path in acts:
+            for ids, path, commands in acts:
+                if commands is not None:
+                    d.ctrl[ids] = commands[k]
+                    continue
                 for lead, joints in self.leads:
                     d.ctrl[ids[joints]] = path.sample(t + lead)[joints]
             if self.payload:
@@ -165,6 +173,24 @@ class _Runner:
                 self._check_drops()
             if self.frame is not None and self.steps % self.p.frame_every == 0:
                 self.frame(self.w)
+
+    def _commands(self, path, n: int) -> np.ndarray | None:
+        """The actuator commands of the next n physics steps (n x 8) for a path given by
+        waypoints at times (`times`, `configs`, linear in between, as planners.motion's
+        TimedPath): what `path.sample(t + lead)` gives, computed at once; None for any other
+        trajectory (sampled step by step)."""
+        times, configs = getattr(path, "times", None), getattr(path, "configs", None)
+        if times is None or configs is None:
+            return None
+        times, configs = np.asarray(times, dtype=float), np.asarray(configs, dtype=float)
+        if times.ndim != 1 or configs.shape != (times.size, CONFIG_DIM):
+            return None
+        t = np.arange(1, n + 1) * self.m.opt.timestep
+        out = np.empty((n, CONFIG_DIM))
+        for lead, joints in self.leads:
+            for j in np.arange(CONFIG_DIM)[joints]:
+                out[:, j] = np.interp(t + lead, times, configs[:, j])
+        return out
 
     def _update_payload(self) -> None:
         """Who carries what: each weld group held by grippers, its weight shared by its holders.
@@ -196,15 +222,20 @@ class _Runner:
         self.payload = payload
 
     def _compensate_payload(self) -> None:
+        """Joint torques holding each carried group's weight: one Jacobian per holder, at the
+        group's centre of mass (a point Jacobian is affine in the point, so the sum over the
+        members' centres equals the total weight at their centre of mass)."""
         d, m = self.d, self.m
         for i, _, _ in self.payload:
             d.qfrc_applied[self.arm_dofs[i]] = 0.0
         for i, members, share in self.payload:
             dofs = self.arm_dofs[i]
             body = self.w.robots[i].arm_link_5
-            for k in members:
-                mujoco.mj_jac(m, d, self._jacp, None, d.xipos[self.part_body[k]], body)
-                d.qfrc_applied[dofs] += share * (self._jacp[:, dofs].T @ self.weight[k])
+            mass = self.mass[members]
+            com = mass @ d.xipos[self.part_body[members]] / mass.sum()
+            mujoco.mj_jac(m, d, self._jacp, None, com, body)
+            weight = self.weight[members].sum(axis=0)
+            d.qfrc_applied[dofs] += share * (self._jacp[:, dofs].T @ weight)
 
     def _contacts(self) -> None:
         d = self.d
@@ -373,30 +404,40 @@ def execute_schedule(
     params: ExecutionParams | None = None,
     frame: FrameCallback | None = None,
 ) -> ExecutionRecord:
-    """Run the schedule in physics on `world` (its data is reset first) and say what happened."""
+    """Run the schedule in physics on `world` (its data is reset first) and say what happened.
+
+    With `params.sleep` MuJoCo's sleeping is on for the run (the world's flags are restored
+    after): bodies at rest, such as the parts still lying on the floor, are not simulated until
+    something touches or pulls them, which makes a large cell about half again as fast."""
     params = params or ExecutionParams()
     if not isinstance(schedule, Schedule):
         raise InputError(f"execute_schedule needs a Schedule, got {type(schedule).__name__}")
     clock = time.perf_counter()
-    reset_world(world, schedule.initial)
-    runner = _Runner(world, params, frame)
-    done, failure = 0, None
-    for k, step in enumerate(schedule.steps):
-        runner.current = k
-        try:
-            runner.run(step)
-        except StepFailure as exc:
-            failure = f"{_step_name(k, step)}: {exc}"
-            break
-        except mujoco.FatalError as exc:
-            failure = f"{_step_name(k, step)}: MuJoCo failed: {exc}"
-            break
-        done += 1
-    if failure is None:
-        try:
-            runner.advance(0.5)
-        except StepFailure as exc:
-            failure = f"final settle: {exc}"
+    flags = world.model.opt.enableflags
+    if params.sleep:
+        world.model.opt.enableflags = flags | mujoco.mjtEnableBit.mjENBL_SLEEP
+    try:
+        reset_world(world, schedule.initial)
+        runner = _Runner(world, params, frame)
+        done, failure = 0, None
+        for k, step in enumerate(schedule.steps):
+            runner.current = k
+            try:
+                runner.run(step)
+            except StepFailure as exc:
+                failure = f"{_step_name(k, step)}: {exc}"
+                break
+            except mujoco.FatalError as exc:
+                failure = f"{_step_name(k, step)}: MuJoCo failed: {exc}"
+                break
+            done += 1
+        if failure is None:
+            try:
+                runner.advance(0.5)
+            except StepFailure as exc:
+                failure = f"final settle: {exc}"
+    finally:
+        world.model.opt.enableflags = flags
     mujoco.mj_kinematics(world.model, world.data)
     active = tuple(
         (world.part_names[int(a)], world.part_names[int(b)])

@@ -4,6 +4,9 @@
 `run_task` plans the grasps first and, when a move has no path, drops the configuration it
 ends at from its domain and plans the grasps again (the paper's section 7 remedy), a few times
 at most, through `ExcludingDomainCache`, a `DomainCache` that filters the domains it hands out.
+The same cache leaves out hand-off values that stand on a part still lying on the floor, and
+`run_task` plans with a `HandoffGapChecker`, so that a hand-off's giver and taker keep room
+between them that physics can hold.
 """
 
 from __future__ import annotations
@@ -26,6 +29,8 @@ from planners.domains import Domain, DomainCache
 from planners.grasp_planning import PlanningResult, plan_task
 from planners.plan import Plan
 from planners.scheduling import (
+    RRT_METHODS,
+    Clearance,
     ExcludeKey,
     MotionPlanningError,
     ScheduleParams,
@@ -36,6 +41,9 @@ from scenarios.errors import InfeasibleError, InputError
 from scenarios.task import Task
 
 DEFAULT_REPLANS = 3
+HANDOFF_GAP_M = 0.01
+"""Room a hand-off's giver and taker keep between them, fingers open (physics tracks a
+configuration within millimetres, and a weld seats the assembly in the taker's grasp)."""
 VIDEO_FPS = 30.0
 VIEWER_FPS = 60.0
 FINAL_SETTLE_S = 0.5
@@ -64,6 +72,7 @@ class ExecutionResult:
     dropped: tuple[str, ...] = ()
     contact_pairs: tuple[tuple[str, str], ...] = ()
     robots_busy_max: int = 0
+    rrt_ms_median: float = 0.0
 
     @property
     def realtime_factor(self) -> float:
@@ -88,6 +97,7 @@ class ExecutionResult:
             "moves": self.moves,
             "rrt_moves": self.rrt_moves,
             "move_ms_median": round(self.move_ms_median, 2),
+            "rrt_ms_median": round(self.rrt_ms_median, 2),
             "robots_busy_max": self.robots_busy_max,
         }
 
@@ -144,8 +154,9 @@ def judge_record(
         execution_s=record.wall_s,
         sim_s=record.sim_s,
         moves=len(sched.moves),
-        rrt_moves=sum(m.method == "rrt-connect" for m in sched.moves),
+        rrt_moves=sum(m.method in RRT_METHODS for m in sched.moves),
         move_ms_median=sched.move_ms_median,
+        rrt_ms_median=sched.rrt_ms_median,
         dropped=record.dropped,
         contact_pairs=record.contact_pairs,
         robots_busy_max=allocation.max_busy,
@@ -159,12 +170,54 @@ class CellSession:
     task: Task
     world: World = None
     checker: CollisionChecker = None
+    _open_fingers: Clearance | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self):
         if self.world is None:
             self.world = World(self.task)
         if self.checker is None:
             self.checker = CollisionChecker(self.world)
+
+    @property
+    def open_fingers(self) -> Clearance:
+        """Distances between robots (fingers open) up to 5 cm, built on first use."""
+        if self._open_fingers is None:
+            xml = self.checker.pair_world.robot_xml
+            self._open_fingers = Clearance(self.task, xml, 0.05)
+        return self._open_fingers
+
+
+def _gap(clearance: Clearance, qa, qb) -> float:
+    clearance.place(object(), [qb], {})
+    return clearance.distance(qa)
+
+
+class HandoffGapChecker:
+    """The collision checker `run_task` plans with: every query goes to `checker`, except that
+    a giver and a taker at hand-off values (both from the hand-off domains `registry` holds,
+    see `ExcludingDomainCache`) also collide when they come within `gap` of each other,
+    fingers open (measured by `clearance`).
+
+    Algorithm 2 asks only that giver and taker do not touch. Two grippers on neighbouring
+    grasps of one 15 cm plate then stand half a millimetre apart, which physics does not keep
+    (the taker's weld seats the plate in its planned grasp, the arms yield millimetres), so the
+    robots touch during the swap. With the gap the chain uses grasps that leave room, or an
+    intermediate hand-off."""
+
+    def __init__(self, checker, clearance: Clearance, registry: set, gap: float = HANDOFF_GAP_M):
+        self._checker, self._clearance = checker, clearance
+        self._registry, self._gap = registry, gap
+
+    def __getattr__(self, name):
+        return getattr(self._checker, name)
+
+    def robots_collide(self, qa, qb) -> bool:
+        if self._checker.robots_collide(qa, qb):
+            return True
+        a, b = np.asarray(qa, dtype=float), np.asarray(qb, dtype=float)
+        if a.tobytes() in self._registry and b.tobytes() in self._registry:
+            return _gap(self._clearance, a, b) < self._gap
+        return False
 
 
 def prepare(
@@ -354,12 +407,15 @@ class ExcludingDomainCache(DomainCache):
     """
 
     excluded: set = field(default_factory=set)
+    clear_of_floor: dict = field(default_factory=dict)
+    handoff_values: set = field(default_factory=set)
 
     @staticmethod
-    def _filter(domain: Domain, configs: list[np.ndarray]) -> Domain:
-        if not configs:
+    def _filter(domain: Domain, configs: list[np.ndarray], keep=None) -> Domain:
+        """The domain without `configs` and, when `keep` is given, without its False values."""
+        if not configs and keep is None:
             return domain
-        keep = np.ones(len(domain), bool)
+        keep = np.ones(len(domain), bool) if keep is None else np.array(keep, bool)
         for q in configs:
             keep &= ~np.all(np.abs(domain.configs - np.asarray(q)) < 1e-6, axis=1)
         labels = tuple(lab for lab, k in zip(domain.labels, keep, strict=True) if k)
@@ -372,10 +428,60 @@ class ExcludingDomainCache(DomainCache):
             out[v] = self._filter(d, drop)
         return out
 
-    def handoff(self, task, assembly, *args, **kwargs):
-        d = super().handoff(task, assembly, *args, **kwargs)
+    def handoff(self, task, assembly, world_T_goal, checker, *args, **kwargs):
+        """The hand-off domain without excluded values and without the configurations that
+        stand on a part still lying on the floor (every part outside the assembly is taken to
+        lie at its initial pose: the hand-off domain itself ignores the floor's parts). Its
+        values are remembered in `handoff_values` (see `HandoffGapChecker`)."""
+        d = super().handoff(task, assembly, world_T_goal, checker, *args, **kwargs)
         drop = [np.array(k[2]) for k in self.excluded if k[0] == "handoff" and k[1] == assembly]
-        return self._filter(d, drop)
+        d = self._filter(d, drop, self._clear_of_floor_parts(task, assembly, d, checker))
+        self.handoff_values.update(q.tobytes() for q in d.configs)
+        return d
+
+    def _clear_of_floor_parts(self, task, assembly, domain: Domain, checker) -> np.ndarray | None:
+        """Which values touch no part lying on the floor (memoised); None without a checker
+        that answers assembly collisions. Bounding circles (robot spheres and part spheres seen
+        from above) skip the far parts; MuJoCo answers for the rest."""
+        if not hasattr(checker, "assembly_collides") or len(domain) == 0:
+            return None
+        key = (assembly, hash(domain.configs.tobytes()))
+        if key not in self.clear_of_floor:
+            inside = set(task.assembly_parts(assembly))
+            lying = [p for p in task.parts if p.name not in inside]
+            keep = np.ones(len(domain), bool)
+            near = _near_parts(domain.configs, lying, getattr(checker, "bounds", None))
+            for i in np.flatnonzero(near.any(axis=1)):
+                poses = {
+                    p.name: p.world_T_initial for p, n in zip(lying, near[i], strict=True) if n
+                }
+                keep[i] = not checker.assembly_collides(domain.configs[i], poses)
+            self.clear_of_floor[key] = keep
+        return self.clear_of_floor[key]
+
+
+def _near_parts(configs: np.ndarray, parts, bounds) -> np.ndarray:
+    """(configs x parts) whether a robot's bounding spheres may reach a part's bounding sphere
+    at its initial pose, seen from above (heights left out, which only errs towards near);
+    all True without bounds."""
+    if bounds is None or not parts:
+        return np.ones((len(configs), len(parts)), bool)
+    sph = np.asarray(bounds.spheres, dtype=float)
+    c, s = np.cos(configs[:, 2])[:, None], np.sin(configs[:, 2])[:, None]
+    x = configs[:, :1] + c * sph[None, :, 0] - s * sph[None, :, 1]
+    y = configs[:, 1:2] + s * sph[None, :, 0] + c * sph[None, :, 1]
+    centres = np.array([p.world_T_initial.pos[:2] for p in parts])
+    radii = np.array(
+        [
+            max(float(np.linalg.norm(g.part_T_geom.pos) + np.linalg.norm(g.size)) for g in p.geoms)
+            for p in parts
+        ]
+    )
+    dist = np.hypot(
+        x[:, :, None] - centres[None, None, :, 0], y[:, :, None] - centres[None, None, :, 1]
+    )
+    gap = dist - sph[None, :, 3, None] - radii[None, None, :]
+    return (gap <= 0.0).any(axis=1)
 
 
 @dataclass(frozen=True)
@@ -426,6 +532,7 @@ def run_task(
     session = session or CellSession(task)
     base = cache or DomainCache()
     excl = ExcludingDomainCache(directory=base.directory)
+    checker = HandoffGapChecker(session.checker, session.open_fingers, excl.handoff_values)
     say = progress or (lambda message: None)
     planning_s = motion_s = 0.0
     failed: list[str] = []
@@ -449,7 +556,7 @@ def run_task(
         t0 = time.perf_counter()
         result = plan_task(
             task,
-            session.checker,
+            checker,
             planner=planner,
             seed=seed,
             time_limit=time_limit,

@@ -8,8 +8,11 @@ geometry (metres of sweep), so that nearest neighbours and path shortening treat
 alike. Validity is checked along every motion at a physical resolution (metres of base travel,
 radians of yaw or joint motion).
 
-Seeding uses OMPL's process-wide seed generator (ompl.util.RNG.setSeed) before each call builds
-its planner, so a call is deterministic for its seed; do not plan from several threads at once.
+Arm joints whose bounds are equal are held and left out of the space (the base alone is then a
+3-D search). Seeding uses OMPL's process-wide seed generator (ompl.util.RNG.setSeed) before each
+call builds its planner; with a budget of validity checks (`max_checks`) rather than only a time
+limit a call is deterministic for its seed whatever the machine's speed or load. Do not plan
+from several threads at once.
 OMPL objects live only inside `plan_motion`, so nothing is left for nanobind to report at exit.
 """
 
@@ -45,6 +48,9 @@ BASE_SPEED = 0.8
 """YouBot omnidirectional base translation speed limit, m/s."""
 BASE_YAW_RATE = 1.0
 """Base yaw rate used for timing, rad/s (conservative for a base carrying an assembly)."""
+
+MIN_SEGMENT_S = 1e-9
+"""Path segments shorter than this (seconds) are repeated waypoints."""
 
 _BOUNDS_TOLERANCE = 1e-6
 _MAX_SEED = 2**32 - 2
@@ -84,7 +90,10 @@ def _positive(value: float, what: str) -> float:
 
 @dataclass(frozen=True)
 class MotionBounds:
-    """Box bounds of a robot's configuration: base x, y in the cell, arm joints in their limits."""
+    """Box bounds of a robot's configuration: base x, y in the cell, arm joints in their limits.
+
+    An arm joint whose low equals its high is held there: it is not part of the planning space.
+    """
 
     base_low: np.ndarray
     base_high: np.ndarray
@@ -94,11 +103,11 @@ class MotionBounds:
     def __post_init__(self):
         for name, n in (("base_low", 2), ("base_high", 2), ("joint_low", 5), ("joint_high", 5)):
             object.__setattr__(self, name, _finite(getattr(self, name), (n,), name))
-        if np.any(self.base_low >= self.base_high) or np.any(self.joint_low >= self.joint_high):
+        if np.any(self.base_low >= self.base_high) or np.any(self.joint_low > self.joint_high):
             raise InputError(
-                f"bounds need low < high: base {self.base_low.tolist()} .. "
-                f"{self.base_high.tolist()}, joints {self.joint_low.tolist()} .. "
-                f"{self.joint_high.tolist()}"
+                f"bounds need low < high for the base, low <= high for the joints: base "
+                f"{self.base_low.tolist()} .. {self.base_high.tolist()}, joints "
+                f"{self.joint_low.tolist()} .. {self.joint_high.tolist()}"
             )
 
     @classmethod
@@ -106,6 +115,17 @@ class MotionBounds:
         """Bounds for a floor of `cell_size` (sx, sy) centred at the world origin, less `margin`."""
         half = _finite(cell_size, (2,), "cell_size") / 2.0 - float(margin)
         return cls(-half, half, joint_low, joint_high)
+
+    def with_arm_fixed(self, arm) -> MotionBounds:
+        """The same base bounds with every arm joint held at `arm` (then only the base is
+        planned: a 3-D search instead of an 8-D one)."""
+        arm = _finite(arm, (5,), "arm")
+        return MotionBounds(self.base_low, self.base_high, arm, arm)
+
+    @property
+    def free_joints(self) -> np.ndarray:
+        """Indices (0..4) of the arm joints that are planned; a joint with low == high is held."""
+        return np.flatnonzero(self.joint_low < self.joint_high)
 
     @property
     def low(self) -> np.ndarray:
@@ -210,11 +230,12 @@ class TimedPath:
 
     def sample(self, t: float) -> np.ndarray:
         """The configuration at time t (clamped to [0, duration])."""
-        if self.times.size == 1:
+        times = self.times
+        if times.size == 1:
             return self.configs[0].copy()
-        t = float(np.clip(t, 0.0, self.duration))
-        i = int(np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, self.times.size - 2))
-        s = (t - self.times[i]) / (self.times[i + 1] - self.times[i])
+        t = min(max(float(t), 0.0), float(times[-1]))
+        i = min(max(int(np.searchsorted(times, t, side="right")) - 1, 0), times.size - 2)
+        s = (t - times[i]) / (times[i + 1] - times[i])
         return self.configs[i] + s * (self.configs[i + 1] - self.configs[i])
 
 
@@ -236,7 +257,8 @@ def time_parameterize(
     """Times for a path: each segment takes the longest of |dxy|/speed, |dyaw|/rate, |dq_i|/vel.
 
     Yaw steps take the short way round; base translation is limited by its norm (the base is
-    omnidirectional). Repeated waypoints are dropped.
+    omnidirectional). Repeated waypoints (less than `MIN_SEGMENT_S` apart, float noise of a
+    joined path) are dropped; the last waypoint is kept exactly.
     """
     configs = _unwrap_yaw(_finite(waypoints, (None, DOF), "waypoints"))
     if len(configs) == 0:
@@ -252,9 +274,12 @@ def time_parameterize(
             np.max(np.abs(delta[:, 3:]), axis=1, initial=0.0) / joint_velocity,
         ]
     )
-    keep = np.concatenate([[True], durations > 0.0])
-    times = np.concatenate([[0.0], np.cumsum(durations[durations > 0.0])])
-    return TimedPath(times, configs[keep])
+    moves = durations > MIN_SEGMENT_S
+    keep = np.concatenate([[True], moves])
+    times = np.concatenate([[0.0], np.cumsum(durations[moves])])
+    kept = configs[keep]
+    kept[-1] = configs[-1]
+    return TimedPath(times, kept)
 
 
 def _segment(a: np.ndarray, b: np.ndarray, resolution: Resolution) -> np.ndarray:
@@ -300,17 +325,17 @@ def _real_vector_space(low: np.ndarray, high: np.ndarray) -> ob.RealVectorStateS
 
 
 def _build_space(bounds: MotionBounds, resolution: Resolution) -> ob.CompoundStateSpace:
-    """R^2 x SO(2) x R^5 with weighted distance and per-part validity-checking resolution."""
+    """R^2 x SO(2) x R^n (the n free arm joints, left out when n = 0) with weighted distance and
+    per-part validity-checking resolution."""
     space = ob.CompoundStateSpace()
-    parts = (
+    parts = [
         (_real_vector_space(bounds.base_low, bounds.base_high), XY_WEIGHT, resolution.base_m),
         (ob.SO2StateSpace(), YAW_WEIGHT, resolution.angle_rad),
-        (
-            _real_vector_space(bounds.joint_low, bounds.joint_high),
-            JOINT_WEIGHT,
-            resolution.angle_rad,
-        ),
-    )
+    ]
+    free = bounds.free_joints
+    if free.size:
+        joints = _real_vector_space(bounds.joint_low[free], bounds.joint_high[free])
+        parts.append((joints, JOINT_WEIGHT, resolution.angle_rad))
     for subspace, weight, step in parts:
         # OMPL checks a motion every `fraction * extent` of each part; the compound takes the max.
         subspace.setLongestValidSegmentFraction(step / subspace.getMaximumExtent())
@@ -318,20 +343,25 @@ def _build_space(bounds: MotionBounds, resolution: Resolution) -> ob.CompoundSta
     return space
 
 
-def _write_state(state, q: np.ndarray) -> None:
+def _write_state(state, q: np.ndarray, free: np.ndarray) -> None:
     state[0][0] = float(q[0])
     state[0][1] = float(q[1])
     state[1].value = float(wrap_angle(q[2]))
-    joints = state[2]
-    for i in range(5):
-        joints[i] = float(q[3 + i])
+    if free.size:
+        joints = state[2]
+        for k, i in enumerate(free):
+            joints[k] = float(q[3 + i])
 
 
-def _read_state(state) -> np.ndarray:
-    xy, joints = state[0], state[2]
-    return np.array(
-        [xy[0], xy[1], state[1].value, joints[0], joints[1], joints[2], joints[3], joints[4]]
-    )
+def _read_state(state, free: np.ndarray, held: np.ndarray) -> np.ndarray:
+    """The 8-vector of an OMPL state: held joints from `held`, free ones from the state."""
+    xy = state[0]
+    q = np.r_[xy[0], xy[1], state[1].value, held]
+    if free.size:
+        joints = state[2]
+        for k, i in enumerate(free):
+            q[3 + i] = joints[k]
+    return q
 
 
 def _check_config(q, bounds: MotionBounds, what: str) -> np.ndarray:
@@ -347,6 +377,15 @@ def _check_config(q, bounds: MotionBounds, what: str) -> np.ndarray:
     return q
 
 
+def _termination(time_limit: float, budget: int | None, spent: Callable[[], int]):
+    """Stop after `time_limit` seconds or, sooner, once `spent()` validity checks reach
+    `budget` (a check budget makes planning independent of the machine's speed and load)."""
+    if budget is None:
+        return ob.timedPlannerTerminationCondition(time_limit)
+    end = time.perf_counter() + time_limit
+    return ob.PlannerTerminationCondition(lambda: spent() >= budget or time.perf_counter() >= end)
+
+
 def _ompl_path(
     start: np.ndarray,
     goal: np.ndarray,
@@ -355,28 +394,39 @@ def _ompl_path(
     resolution: Resolution,
     time_limit: float,
     seed: int,
-) -> np.ndarray | None:
-    """RRT-Connect then simplification; the solution's vertices, or None in the time limit."""
+    max_checks: int | None = None,
+    spent: Callable[[], int] = lambda: 0,
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """RRT-Connect then simplification: the raw solution's and the simplified one's vertices,
+    or None within the limits (each phase gets `time_limit` and `max_checks` more checks)."""
     with _ompl_log_level(ou.LOG_NONE):
         # Reseeding after the first planner logs an error, yet it does reseed (checked).
         ou.RNG.setSeed(seed + 1)
-    with _ompl_log_level(ou.LOG_WARN):
+    # OMPL warns, and keeps the path, when simplification touches an invalid state; the caller
+    # checks the result and falls back to the raw solution then.
+    with _ompl_log_level(ou.LOG_ERROR):
         space = _build_space(bounds, resolution)
+        free, held = bounds.free_joints, bounds.joint_low.copy()
         setup = og.SimpleSetup(space)
-        setup.setStateValidityChecker(lambda state: check(_read_state(state)))
+        setup.setStateValidityChecker(lambda state: check(_read_state(state, free, held)))
         start_state, goal_state = space.allocState(), space.allocState()
-        _write_state(start_state, start)
-        _write_state(goal_state, goal)
+        _write_state(start_state, start, free)
+        _write_state(goal_state, goal, free)
         setup.setStartAndGoalStates(start_state, goal_state)
         setup.setPlanner(og.RRTConnect(setup.getSpaceInformation()))
-        setup.solve(time_limit)
-        vertices = None
+        setup.solve(_termination(time_limit, max_checks, spent))
+        out = None
         if setup.haveExactSolutionPath():
-            setup.simplifySolution(time_limit)
-            vertices = np.array([_read_state(s) for s in setup.getSolutionPath().getStates()])
+            raw = np.array(
+                [_read_state(s, free, held) for s in setup.getSolutionPath().getStates()]
+            )
+            used = spent()
+            setup.simplifySolution(_termination(time_limit, max_checks, lambda: spent() - used))
+            states = setup.getSolutionPath().getStates()
+            out = raw, np.array([_read_state(s, free, held) for s in states])
         # Destroyed here, under the quiet log level, rather than whenever Python gets to it.
         del setup, start_state, goal_state, space
-    return vertices
+    return out
 
 
 def plan_motion(
@@ -389,13 +439,18 @@ def plan_motion(
     seed: int = 0,
     resolution: Resolution | None = None,
     try_direct: bool = True,
+    max_checks: int | None = None,
 ) -> MotionResult:
     """A valid path from start to goal (8-vectors), or a failure that says why.
 
     `is_valid(q)` answers whether configuration q is valid. With `try_direct`, the straight
     segment is checked first and OMPL is skipped when it is valid. Otherwise RRT-Connect runs
-    for up to `time_limit` seconds, then the path is simplified (up to `time_limit` more).
-    The waypoints are the simplified path subdivided to `resolution`.
+    for up to `time_limit` seconds or, with `max_checks`, until it has made that many validity
+    checks (whichever comes first: a check budget gives the same answer on a slow or busy
+    machine), then the path is simplified (within the same limits again). The waypoints are
+    the simplified path subdivided to `resolution`, every one checked; when one is invalid
+    (simplification may cut a corner between its checks) the raw RRT-Connect path is used,
+    and when that fails too the outcome is NO_PATH.
     """
     clock = time.perf_counter()
     if not isinstance(bounds, MotionBounds):
@@ -412,6 +467,10 @@ def plan_motion(
     ):
         raise InputError(f"seed must be an integer in 0..{_MAX_SEED}, got {seed!r}")
     resolution = Resolution() if resolution is None else resolution
+    if max_checks is not None and (
+        isinstance(max_checks, bool) or not isinstance(max_checks, int) or max_checks < 1
+    ):
+        raise InputError(f"max_checks must be a positive integer or None, got {max_checks!r}")
 
     checks = 0
 
@@ -431,8 +490,15 @@ def plan_motion(
         straight = _segment(start, goal, resolution)
         if all(check(q) for q in straight[1:-1]):
             return MotionPath(straight, checks, time.perf_counter() - clock, True)
-    vertices = _ompl_path(start, goal, check, bounds, resolution, time_limit, int(seed))
-    if vertices is None:
-        return failure(Outcome.NO_PATH, f"RRT-Connect found no path in {time_limit:g} s")
-    vertices[0], vertices[-1] = start, goal
-    return MotionPath(_densify(vertices, resolution), checks, time.perf_counter() - clock, False)
+    found = _ompl_path(
+        start, goal, check, bounds, resolution, time_limit, int(seed), max_checks, lambda: checks
+    )
+    if found is None:
+        budget = "" if max_checks is None else f" or {max_checks} checks"
+        return failure(Outcome.NO_PATH, f"RRT-Connect found no path in {time_limit:g} s{budget}")
+    for vertices in reversed(found):
+        vertices[0], vertices[-1] = start, goal
+        waypoints = _densify(vertices, resolution)
+        if all(check(q) for q in waypoints[1:-1]):
+            return MotionPath(waypoints, checks, time.perf_counter() - clock, False)
+    return failure(Outcome.NO_PATH, "RRT-Connect's path fails a check between its vertices")

@@ -6,16 +6,25 @@ at a time, the others standing still, so a move is valid when the mover (carryin
 rigidly) touches nothing: its validity is a `MotionScene` of the collision checker.
 
 A move is, in order of preference: the straight segment; a base-first or arm-first dog-leg
-(the arm tucked at home when nothing is carried); RRT-Connect (planners.motion) within the
-cell's bounds and the hardware joint limits. Grasps are approached along the TCP z axis from a
-pre-grasp pose backed off `approach_m` (the grasped part is ignored on that last segment), and
-left the same way; a robot bringing an input to an assembly operation where others already
-wait comes in along the line between the assemblies' centres.
+(the arm tucked at home when nothing is carried); the arm to a travel pose (tucked, or the
+start's or the goal's arm) where the robot stands, the base alone planned by RRT-Connect (a 3-D
+search), the arm to the goal's where it arrives; RRT-Connect (planners.motion) in the whole
+8-D space within the cell's bounds and the hardware joint limits. RRT-Connect stops after a
+budget of validity checks, so a schedule does not depend on the machine's speed. Grasps are
+approached along the TCP z axis from a pre-grasp pose backed off `approach_m` (the grasped part
+is ignored on that last segment), and left the same way; a robot bringing an input to an
+assembly operation where others already wait comes in along the line between the assemblies'
+centres or from above, or, when its place is deep in the structure (its chassis under the
+assembly), slides in on a straight base line along the part's axes; when an input finds no way
+in, the inputs are brought in another order.
 
 A released robot parks at its parking spot or, when it cannot get there, at the nearest other
 free spot; failing that it waits where it is, and moves away (to a spot) only when it blocks a
-later move. Long free-space moves are planned at a coarse validity resolution first and checked
-at the normal one before use.
+later move. A robot that let go inside the structure and cannot fold its arm there first backs
+out on a straight base line (after the others have left, if they are in its way). Long
+free-space moves are planned at a coarse validity resolution first and checked at the normal one
+before use. Finally consecutive moves of different robots that keep clear of each other run in
+parallel (`ParallelPacker`).
 
 A move that cannot be planned raises `MotionPlanningError`, which names the move and, when the
 move ends at (or leaves from) a plan's configuration, the domain value to exclude before planning
@@ -41,7 +50,7 @@ from cell.kinematics import (
     ik_for_base,
     world_T_tcp,
 )
-from cell.schedule import Fasten, Grasp, Handoff, Move, Release, Schedule
+from cell.schedule import Fasten, Grasp, Handoff, Move, Parallel, Release, Schedule
 from cell.world import CONFIG_DIM, World, joined_pairs, parking_configurations
 from planners.allocation import Allocation, Assemble, Pass, Pick
 from planners.csp import Variable
@@ -59,14 +68,16 @@ from scenarios.task import Task
 
 ExcludeKey = tuple
 CARTESIAN_STEP_M = 0.01
-FINE_METHODS = ("cartesian", "scripted")
+FINE_METHODS = ("cartesian", "scripted", "slide")
+RRT_METHODS = ("base-rrt", "rrt-connect")
 
 
 @dataclass(frozen=True)
 class ScheduleParams:
     """Motion planning settings for scheduling."""
 
-    rrt_time_s: float = 1.0
+    rrt_checks: int = 20000
+    rrt_time_s: float = 10.0
     approach_m: float = 0.08
     insert_m: float = 0.06
     settle_s: float = 0.3
@@ -81,10 +92,14 @@ class ScheduleParams:
     )
     coarse_min_m: float = 1.0
     park_spots: int = 3
+    base_rrt_checks: int = 6000
+    base_rrt_time_s: float = 5.0
+    back_out_m: tuple[float, ...] = (0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6)
+    back_out_directions: int = 16
     speed_scale: float = 1.0
     joint_velocity: float = 0.8
-    base_speed: float = 0.6
-    base_yaw_rate: float = 0.8
+    base_speed: float = 0.8
+    base_yaw_rate: float = 1.0
     fine_speed: float = 0.5
     ease_s: float = 0.6
     clearance_m: float = 0.03
@@ -92,6 +107,11 @@ class ScheduleParams:
     near_end_m: float = 0.3
     unstick_m: float = 0.005
     lift_reach_m: tuple[float, ...] = (0.0, 0.02, 0.04, 0.07, 0.1)
+    reorders: int = 4
+    raise_base_m: tuple[float, ...] = (0.0, -0.05, 0.05, -0.1, 0.1, -0.15, 0.15)
+    parallel: bool = True
+    parallel_dt_s: float = 0.02
+    parallel_delays: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75)
 
 
 class MotionPlanningError(InfeasibleError):
@@ -125,7 +145,14 @@ class ScheduleResult:
 
     @property
     def move_ms_median(self) -> float:
+        """Median planning time (ms) of the planned moves (scripted ones take none)."""
         times = [m.planning_s * 1000 for m in self.moves if m.method != "scripted"]
+        return float(np.median(times)) if times else 0.0
+
+    @property
+    def rrt_ms_median(self) -> float:
+        """Median planning time (ms) of the moves that needed RRT-Connect (0 when none did)."""
+        times = [m.planning_s * 1000 for m in self.moves if m.method in RRT_METHODS]
         return float(np.median(times)) if times else 0.0
 
 
@@ -162,7 +189,8 @@ class Clearance:
     A world of K robots and the parts (no floor) where robot 0 is the mover with geom margin
     `margin` and bits that pair it with the others and the parts only, so MuJoCo reports every
     pair of geoms closer than the margin with its distance. Physics tracks a path within a few
-    millimetres, so paths keep room (see `Scheduler._validity`)."""
+    millimetres, so paths keep room (see `Scheduler._validity`). Fingers are open, as in the
+    motion scenes."""
 
     def __init__(self, task: Task, robot_xml, margin: float):
         self.world = World(task.parts, robots=max(2, task.robots), floor=False, robot_xml=robot_xml)
@@ -285,6 +313,8 @@ class Scheduler:
         )
         self.spot_of: dict[int, int] = {}
         self.stranded: dict[int, tuple[str, ExcludeKey | None]] = {}
+        self.released_pose: dict[int, Pose] = {}
+        self.carried: dict[int, dict[str, Pose]] = {}
         self.waits: list[str] = []
         self.attempts = 0
 
@@ -411,17 +441,47 @@ class Scheduler:
                 method = "straight" if k == 0 else "dog-leg"
                 break
         if waypoints is None:
+            waypoints = self._base_legs(start, goal, valid, res, carrying)
+            method = "base-rrt"
+        if waypoints is None:
             waypoints = self._rrt(cell, robot, start, goal, valid, res, name, ignore, exclude)
             method = "rrt-connect"
         checks = self.checker.counts["motion"] - counter
         self._append_move(cell, robot, waypoints, name, method, time.perf_counter() - clock, checks)
 
-    def _rrt(self, cell, robot, start, goal, valid, res, name, ignore, exclude) -> np.ndarray:
-        """RRT-Connect waypoints from start to goal at resolution `res`. A long move is planned
-        at the coarse resolution first (fewer checks per edge) and kept when its path, checked
-        again at `res`, is valid; otherwise it is planned at `res`."""
-        q0 = np.clip(start, self.bounds.low, self.bounds.high)
-        q1 = np.clip(goal, self.bounds.low, self.bounds.high)
+    def _base_legs(self, start, goal, valid, res, carrying: bool) -> np.ndarray | None:
+        """Arm to a travel pose where the robot stands, the base alone by RRT-Connect (a 3-D
+        search, much faster than the 8-D one), arm to the goal's where it arrives; None when no
+        travel pose works. Travel poses: the arm tucked at home (not when carrying), then the
+        start's arm, then the goal's."""
+        arms = [start[3:], goal[3:]] if carrying else [HOME, start[3:], goal[3:]]
+        tried: list[np.ndarray] = []
+        for arm in arms:
+            if any(np.allclose(arm, t) for t in tried):
+                continue
+            tried.append(arm)
+            a, b = np.r_[start[:3], arm], np.r_[goal[:3], arm]
+            first = self._polyline_valid([start, a], valid, res)
+            last = None if first is None else self._polyline_valid([b, goal], valid, res)
+            if last is None:
+                continue
+            bounds = self.bounds.with_arm_fixed(arm)
+            middle, _ = self._rrt_path(
+                a, b, valid, res, bounds, self.p.base_rrt_time_s, self.p.base_rrt_checks
+            )
+            if middle is None:
+                continue
+            last[:, 2] += middle[-1, 2] - last[0, 2]
+            return np.concatenate([first, middle[1:], last[1:]])
+        return None
+
+    def _rrt_path(self, start, goal, valid, res, bounds, time_limit, max_checks):
+        """RRT-Connect waypoints from start to goal at resolution `res` within `bounds`, or
+        None, and the failure's reason. A long move is planned at the coarse resolution first
+        (fewer checks per edge) and kept when its path, checked again at `res`, is valid;
+        otherwise it is planned at `res`."""
+        q0 = np.clip(start, bounds.low, bounds.high)
+        q1 = np.clip(goal, bounds.low, bounds.high)
         q0[2], q1[2] = wrap_angle(start[2]), wrap_angle(goal[2])
         seed = (self.seed + self.moves + 7919 * (self.attempts - 1)) % (2**32 - 2)
         coarse = self.p.coarse_resolution
@@ -433,11 +493,12 @@ class Scheduler:
                 q0,
                 q1,
                 valid,
-                self.bounds,
-                time_limit=self.p.rrt_time_s,
+                bounds,
+                time_limit=time_limit,
                 seed=seed,
                 resolution=r,
                 try_direct=False,
+                max_checks=max_checks,
             )
             if not result.found:
                 break
@@ -445,12 +506,21 @@ class Scheduler:
             waypoints[:, 2] += start[2] - waypoints[0, 2]
             waypoints[0] = start
             if k == len(tries) - 1:
-                return waypoints
+                return waypoints, ""
             checked = self._polyline_valid(list(waypoints), valid, res)
             if checked is not None:
-                return checked
+                return checked, ""
+        return None, result.reason
+
+    def _rrt(self, cell, robot, start, goal, valid, res, name, ignore, exclude) -> np.ndarray:
+        """RRT-Connect waypoints in the robot's whole space (see `_rrt_path`), or raise."""
+        waypoints, reason = self._rrt_path(
+            start, goal, valid, res, self.bounds, self.p.rrt_time_s, self.p.rrt_checks
+        )
+        if waypoints is not None:
+            return waypoints
         raise MotionPlanningError(
-            f"no path for move '{name}' (robot {robot}): {result.reason}"
+            f"no path for move '{name}' (robot {robot}): {reason}"
             + self._explain(cell, robot, ignore, start, goal),
             name,
             exclude,
@@ -528,6 +598,7 @@ class Scheduler:
             base_yaw_rate=self.p.base_yaw_rate * s,
         )
         path = eased(path, self.p.ease_s)
+        self.carried[len(self.steps)] = dict(cell.held.get(robot, {}))
         self.steps.append(Move(robot, path, name, self.p.settle_s))
         self.stats.append(MoveStat(name, method, planning_s, checks, path.duration))
         cell.q[robot] = waypoints[-1]
@@ -601,14 +672,135 @@ class Scheduler:
             cell, robot, q_goal, f"{name}: approach", ignore=(part,), exclude=exclude
         )
 
-    def retreat_and_park(self, cell, robot, released: str, name: str, exclude=None) -> None:
-        """Back the gripper off the part it let go of, then park (see `park`)."""
+    def retreat(self, cell, robot, released: str, name: str, exclude=None) -> None:
+        """Back the gripper off the part it let go of (when the arm can, base unchanged); the
+        part is where `back_out` later drives away from."""
+        self.released_pose[robot] = cell.part_poses()[released]
         back = self.backed_off(cell, robot, cell.q[robot], ignore=(released,))
         if back is not None:
             self.straight_tcp_move(
                 cell, robot, back, f"{name}: retreat", ignore=(released,), exclude=exclude
             )
+
+    def retreat_and_park(self, cell, robot, released: str, name: str, exclude=None) -> None:
+        """Back the gripper off the part it let go of, then park (see `park`)."""
+        self.retreat(cell, robot, released, name, exclude)
         self.park(cell, robot, f"{name}: park", exclude)
+
+    def leave(self, cell: _Cell, released, prefix: str, exclude_of) -> None:
+        """Robots that let go at an assembly operation retreat, then park. One trapped behind
+        another (it can neither tuck its arm nor drive out yet) goes after the others have left;
+        if it still cannot, it waits in place like any robot without a way to a spot."""
+        for robot, part in released:
+            self.retreat(cell, robot, part, f"{prefix}: robot {robot}", exclude_of[robot])
+        pending = [robot for robot, _ in released]
+        while pending:
+            free = [r for r in pending if self.back_out(cell, r, f"{prefix}: robot {r}: back out")]
+            for r in free:
+                self.park(cell, r, f"{prefix}: robot {r}: park", exclude_of[r])
+            pending = [r for r in pending if r not in free]
+            if not free:
+                break
+        for r in pending:
+            self.park(cell, r, f"{prefix}: robot {r}: park", exclude_of[r])
+
+    def can_tuck(self, cell: _Cell, robot: int, q: np.ndarray) -> bool:
+        """Whether the arm can fold to home at q's base on a straight joint move, with the
+        folded robot `clearance_m` clear of the standing robots and resting parts."""
+        tucked = np.r_[q[:3], HOME]
+        valid = self._validity(cell, robot)
+        if self._polyline_valid([q, tucked], valid, self.p.resolution) is None:
+            return False
+        if self.clearance is None:
+            return True
+        others = [cell.q[j] for j in range(len(cell.q)) if j != robot]
+        self.clearance.place(object(), others, cell.part_poses(exclude_robot=robot))
+        return self.clearance.distance(tucked) >= self.p.clearance_m - 1e-9
+
+    def way_out(self, cell: _Cell, robot: int, q: np.ndarray, near: Pose, out) -> np.ndarray | None:
+        """Waypoints of the first straight base line from q (arm and yaw unchanged, every state
+        valid) to the nearest place where `out(q')` holds, out to `back_out_m`; None when there
+        is none. Directions: first the four axes of the part pose `near` (a plate slides out of
+        its row along them, with a millimetre to spare), then `back_out_directions` around;
+        those away from `near` first."""
+        away = q[:2] - near.pos[:2]
+        heading = math.atan2(away[1], away[0]) if np.linalg.norm(away) > 1e-6 else q[2]
+        n = self.p.back_out_directions
+        fan = [heading + 2 * math.pi * k / n for k in range(n)]
+        axes = near.rotation[:2, :2].T
+        along = [
+            math.atan2(*(sign * a)[::-1])
+            for a in axes
+            if np.linalg.norm(a) > 0.5
+            for sign in (1.0, -1.0)
+        ]
+        angles = sorted(along, key=lambda a: abs(wrap_angle(a - heading)))
+        angles += sorted(fan, key=lambda a: abs(wrap_angle(a - heading)))
+        valid = self._validity(cell, robot)
+        res = self.p.fine_resolution
+        for angle in angles:
+            d = np.array([math.cos(angle), math.sin(angle)])
+            path = [q]
+            for s in self.p.back_out_m:
+                goal = np.r_[q[:2] + s * d, q[2:]]
+                if not self.bounds.contains(goal):
+                    break
+                leg = self._polyline_valid([path[-1], goal], valid, res)
+                if leg is None:
+                    break
+                path.extend(leg[1:])
+                if out(goal):
+                    return np.array(path)
+        return None
+
+    def roomy(self, cell: _Cell, robot: int, q: np.ndarray) -> bool:
+        """Whether the robot at q (with what it carries, which only the collision check sees)
+        keeps `clearance_m` from the standing robots and resting parts."""
+        if self.clearance is None:
+            return True
+        others = [cell.q[j] for j in range(len(cell.q)) if j != robot]
+        self.clearance.place(object(), others, cell.part_poses(exclude_robot=robot))
+        return self.clearance.distance(q) >= self.p.clearance_m - 1e-9
+
+    def back_out(self, cell: _Cell, robot: int, name: str) -> bool:
+        """Whether an empty robot can tuck its arm, after driving out if need be: one that let
+        go inside a structure (chassis under the assembly, arm folded over it: the trap of the
+        paper's section 7) first drives straight out, arm and yaw unchanged, to the nearest
+        place where it can tuck (see `way_out`); the directions away from the part it let go
+        of are tried first. False (and no move) when no straight way out is found: it is
+        trapped, for now. A carrying robot is never trapped."""
+        clock, counter = time.perf_counter(), self.checker.counts["motion"]
+        q = cell.q[robot].copy()
+        if robot in cell.held or self.can_tuck(cell, robot, q):
+            return True
+        near = self.released_pose.get(robot, world_T_tcp(q))
+        path = self.way_out(cell, robot, q, near, lambda g: self.can_tuck(cell, robot, g))
+        if path is None:
+            return False
+        checks = self.checker.counts["motion"] - counter
+        elapsed = time.perf_counter() - clock
+        self._append_move(cell, robot, path, name, "slide", elapsed, checks)
+        return True
+
+    def slide_in(self, cell: _Cell, robot: int, goal: np.ndarray, name, exclude) -> bool:
+        """Bring a carrying robot to an operation configuration deep in the structure (its
+        chassis under the assembly): to the end of the straight way out of the goal (see
+        `way_out`: out where it is `clearance_m` clear of everything), then straight in along
+        it. False (and no move) when the goal is roomy itself or has no straight way out."""
+        clock, counter = time.perf_counter(), self.checker.counts["motion"]
+        if self.roomy(cell, robot, goal):
+            return False
+        near = world_T_tcp(goal) @ cell.held[robot][cell.grip[robot]]
+        path = self.way_out(cell, robot, goal, near, lambda g: self.roomy(cell, robot, g))
+        if path is None or len(path) < 2:
+            return False
+        checks = self.checker.counts["motion"] - counter
+        self.plan_move(cell, robot, path[-1], f"{name} (to the way in)", exclude=exclude)
+        inward = path[::-1].copy()
+        inward[:, 2] += cell.q[robot][2] - inward[0, 2]
+        elapsed = time.perf_counter() - clock
+        self._append_move(cell, robot, inward, f"{name} (slide in)", "slide", elapsed, checks)
+        return True
 
     def free_spots(self, cell: _Cell, robot: int) -> list[int]:
         """Parking spots nobody is parked at: the robot's own first, then nearest first."""
@@ -622,8 +814,10 @@ class Scheduler:
 
     def _park_somewhere(self, cell: _Cell, robot: int, name: str) -> bool:
         """Move `robot` to one of the first `park_spots` free spots; whether it got to one.
-        A carrying robot keeps its arm as it is, an empty one tucks it at home."""
+        A carrying robot keeps its arm as it is, an empty one tucks it at home (backing out
+        first where it cannot, see `back_out`)."""
         carrying = robot in cell.held
+        self.back_out(cell, robot, f"{name}: back out")
         for spot in self.free_spots(cell, robot)[: self.p.park_spots]:
             goal = self.parking[spot].copy()
             if carrying:
@@ -727,9 +921,87 @@ class Scheduler:
                         return option
         return None
 
+    def raised_pose(self, cell: _Cell, robot: int, q: np.ndarray) -> np.ndarray | None:
+        """A valid configuration holding what the robot carries `insert_m` (or half that)
+        higher, orientation kept, the base unchanged or shifted by up to `raise_base_m` (an arm
+        folded over its own base cannot lift the TCP in place); nearest base first. From there
+        the assembly comes down into its place, between neighbours a millimetre away."""
+        tcp = world_T_tcp(q)
+        out = tcp.pos[:2] - q[:2]
+        out = out / max(float(np.linalg.norm(out)), 1e-9)
+        side = np.array([-out[1], out[0]])
+        offsets = sorted(
+            {(a, b) for a in self.p.raise_base_m for b in self.p.raise_base_m},
+            key=lambda ab: math.hypot(*ab),
+        )
+        valid = self._validity(cell, robot)
+        for h in (self.p.insert_m, 0.5 * self.p.insert_m):
+            target = Pose(tcp.pos + (0.0, 0.0, h), tcp.quat)
+            for a, b in offsets:
+                base = np.r_[q[:2] + a * out + b * side, q[2]]
+                for option in sorted(
+                    ik_for_base(target, base), key=lambda c: float(np.max(np.abs(c[3:] - q[3:])))
+                ):
+                    if valid(option):
+                        return option
+        return None
+
+    def _snapshot(self, cell: _Cell):
+        """Everything planning a few moves changes, to undo them (see `assemble`)."""
+        return (
+            cell.q.copy(),
+            {r: dict(h) for r, h in cell.held.items()},
+            dict(cell.grip),
+            dict(cell.resting),
+            len(self.steps),
+            len(self.stats),
+            self.moves,
+            dict(self.spot_of),
+            dict(self.stranded),
+            len(self.waits),
+            dict(self.released_pose),
+        )
+
+    def _restore(self, cell: _Cell, snap) -> None:
+        q, held, grip, resting, steps, stats, moves, spots, stranded, waits, released = snap
+        cell.q[:], cell.held, cell.grip, cell.resting = q, held, grip, resting
+        del self.steps[steps:], self.stats[stats:], self.waits[waits:]
+        self.carried = {k: v for k, v in self.carried.items() if k < steps}
+        self.moves, self.spot_of, self.stranded, self.released_pose = (
+            moves,
+            spots,
+            stranded,
+            released,
+        )
+
     def assemble(self, cell: _Cell, e: Assemble) -> None:
+        """Bring every input (largest first), fasten, release all but the keeper, leave.
+
+        Each input is planned with those before it standing at their places; when one finds
+        no path (an earlier robot's arm reaches over its place, say), its moves and those
+        after it are undone and it is brought one place earlier, up to `reorders` times; then
+        the first order's failure is raised."""
         op = self.task.sequence[e.op]
         order = sorted(e.members, key=lambda m: -len(self.task.assembly_parts(m.variable.assembly)))
+        snap = self._snapshot(cell)
+        first = None
+        for attempt in range(self.p.reorders + 1):
+            try:
+                self._bring(cell, op, order)
+                break
+            except MotionPlanningError as exc:
+                first = first or exc
+                failed = next(
+                    (i for i, m in enumerate(order) if f"robot {m.robot} " in exc.move), 0
+                )
+                if attempt == self.p.reorders or failed == 0:
+                    raise first from None
+                self._restore(cell, snap)
+                order.insert(failed - 1, order.pop(failed))
+        self._release_and_leave(cell, op, e, order)
+
+    def _bring(self, cell: _Cell, op, order) -> None:
+        """Every member of `order` brings its input to the operation, in that order."""
         placed: list[np.ndarray] = []
         for m in order:
             name = f"{op.name}: robot {m.robot} brings {m.variable.assembly}"
@@ -742,6 +1014,7 @@ class Scheduler:
                 norm = float(np.linalg.norm(away))
                 if norm > 1e-6:
                     shifts = [Pose(away / norm * self.p.insert_m * f) for f in (1.0, 0.5)]
+                    shifts += [Pose((0.0, 0.0, self.p.insert_m * f)) for f in (1.0, 0.5)]
                     pre = self.clear_pose(
                         cell, m.robot, m.holding.config, [(lambda t, o=o: o @ t) for o in shifts]
                     )
@@ -750,9 +1023,20 @@ class Scheduler:
                 self.straight_tcp_move(
                     cell, m.robot, m.holding.config, f"{name} (insert)", exclude=exclude
                 )
+            elif placed and self.slide_in(cell, m.robot, m.holding.config, name, exclude):
+                pass
+            elif (
+                placed and (raised := self.raised_pose(cell, m.robot, m.holding.config)) is not None
+            ):
+                self.plan_move(cell, m.robot, raised, f"{name} (above)", exclude=exclude)
+                self.plan_move(
+                    cell, m.robot, m.holding.config, f"{name} (lower)", exclude=exclude, fine=True
+                )
             else:
                 self.plan_move(cell, m.robot, m.holding.config, name, exclude=exclude)
             placed.extend(self.task.world_T_part(op, p).pos for p in parts)
+
+    def _release_and_leave(self, cell: _Cell, op, e: Assemble, order) -> None:
         groups = [set(self.task.assembly_parts(a)) for a in op.inputs]
         new = tuple(
             (a, b)
@@ -775,8 +1059,7 @@ class Scheduler:
                 released.append((m.robot, part))
         cell.take(e.keeper, grip, output_parts)
         config_of = {m.robot: exclude_key_variable(m.variable, m.holding.config) for m in order}
-        for robot, part in released:
-            self.retreat_and_park(cell, robot, part, f"{op.name}: robot {robot}", config_of[robot])
+        self.leave(cell, released, op.name, config_of)
 
     def handoff(self, cell: _Cell, e: Pass) -> None:
         name = f"hand-off {e.step} of {e.assembly}"
@@ -824,7 +1107,7 @@ class Scheduler:
         clock = time.perf_counter()
         self.steps, self.stats, self.moves, self.attempts = [], [], 0, 0
         self.spot_of = {r: r for r in range(len(self.parking))}
-        self.stranded, self.waits = {}, []
+        self.stranded, self.waits, self.released_pose, self.carried = {}, [], {}, {}
         cell = _Cell(self.task, self.parking)
         for e in allocation.events:
             if isinstance(e, Pick):
@@ -833,9 +1116,152 @@ class Scheduler:
                 self.assemble(cell, e)
             else:
                 self.handoff(cell, e)
-        schedule = Schedule(self.parking, tuple(self.steps))
+        steps = self.steps
+        if self.p.parallel and self.clearance is not None:
+            steps = ParallelPacker(self.task, self.checker, self.clearance, self.p).pack(
+                self.steps, self.carried
+            )
+        schedule = Schedule(self.parking, tuple(steps))
         elapsed = time.perf_counter() - clock
         return ScheduleResult(schedule, tuple(self.stats), elapsed, tuple(self.waits))
+
+
+def _delayed(path: TimedPath, delay: float) -> TimedPath:
+    """The path started `delay` seconds later, the robot holding its start until then."""
+    if delay <= 0.0:
+        return path
+    times = np.concatenate([[0.0], delay + np.asarray(path.times)])
+    configs = np.concatenate([np.asarray(path.configs)[:1], path.configs])
+    return TimedPath(times, configs)
+
+
+def _sampled(path: TimedPath, times: np.ndarray) -> np.ndarray:
+    """Configurations of the path at `times` (clamped to its span), one row per time."""
+    t = np.clip(times, 0.0, path.duration)
+    configs = np.asarray(path.configs)
+    return np.stack([np.interp(t, path.times, configs[:, i]) for i in range(CONFIG_DIM)], axis=1)
+
+
+class ParallelPacker:
+    """Runs consecutive moves of different robots at the same time where that is safe.
+
+    Every move is planned with the other robots standing still. A move joins the group of
+    moves before it (a `Parallel`, started together, each move maybe delayed by a fraction of
+    the group's span) when, at every instant of `parallel_dt_s` while it moves and a member has
+    not yet arrived, the two robots and what they carry stay `clearance_m` apart. Instants
+    where it has not started are the planned situation (the member moving, it standing at its
+    start), as are instants after the member arrived (it moving, the member at its end).
+    Robot bounding spheres, grown by what a robot carries, skip the instants far apart; the
+    rest are measured with MuJoCo (`Clearance`, both ways round; carried parts of both are
+    compared by their bounding spheres).
+    """
+
+    def __init__(self, task: Task, checker: CollisionChecker, clearance: Clearance, params):
+        self.task, self.checker, self.clearance, self.p = task, checker, clearance, params
+        self.margin = float(clearance.margin) - 1e-9
+        self.radius = {
+            p.name: max(
+                float(np.linalg.norm(g.part_T_geom.pos) + np.linalg.norm(g.size)) for g in p.geoms
+            )
+            for p in task.parts
+        }
+        self.spheres = np.asarray(checker.bounds.spheres, dtype=float)
+
+    def pack(self, steps, carried: Mapping[int, Mapping[str, Pose]]) -> list:
+        """The steps with runs of compatible consecutive moves merged into `Parallel` steps;
+        `carried[k]` is what the robot of move step k holds (tcp_T_part)."""
+        out: list = []
+        group: list[tuple[Move, float, Mapping[str, Pose]]] = []
+
+        def flush():
+            if len(group) == 1:
+                out.append(group[0][0])
+            elif group:
+                moves = tuple(replace_path(m, _delayed(m.path, d)) for m, d, _ in group)
+                out.append(Parallel(moves, " | ".join(m.name for m in moves)))
+            group.clear()
+
+        for k, step in enumerate(steps):
+            if not isinstance(step, Move):
+                flush()
+                out.append(step)
+                continue
+            held = carried.get(k, {})
+            delay = self._delay(group, step, held) if group else None
+            if delay is None:
+                flush()
+                delay = 0.0
+            group.append((step, delay, held))
+        flush()
+        return out
+
+    def _delay(self, group, move: Move, held) -> float | None:
+        """The smallest candidate delay at which `move` may join `group`, or None."""
+        if any(m.robot == move.robot for m, _, _ in group):
+            return None
+        span = max(d + m.path.duration + m.settle_s for m, d, _ in group)
+        for f in self.p.parallel_delays:
+            delay = f * span
+            if all(self._compatible(m, d, h, move, delay, held) for m, d, h in group):
+                return delay
+        return None
+
+    def _compatible(self, a: Move, da: float, held_a, b: Move, db: float, held_b) -> bool:
+        """Whether b, started at db, keeps clear of a (started at da) while both may move."""
+        end = da + a.path.duration
+        if db >= end:
+            return True
+        times = np.arange(
+            db + self.p.parallel_dt_s, end + self.p.parallel_dt_s, self.p.parallel_dt_s
+        )
+        qa = _sampled(a.path, times - da)
+        qb = _sampled(b.path, times - db)
+        near = self._maybe_near(qa, held_a, qb, held_b)
+        return all(self._clear(qa[i], held_a, qb[i], held_b) for i in np.flatnonzero(near))
+
+    def _grown(self, q: np.ndarray, held) -> np.ndarray:
+        """Bounding spheres (times x spheres x 4) of a robot at configurations q, the arm's
+        grown by the reach of what it carries."""
+        sph = self.spheres.copy()
+        if held:
+            sph[1:, 3] += max(
+                float(np.linalg.norm(t.pos)) + self.radius[n] for n, t in held.items()
+            )
+        c, s = np.cos(q[:, 2])[:, None], np.sin(q[:, 2])[:, None]
+        x = q[:, :1] + c * sph[None, :, 0] - s * sph[None, :, 1]
+        y = q[:, 1:2] + s * sph[None, :, 0] + c * sph[None, :, 1]
+        z = np.broadcast_to(sph[None, :, 2], x.shape)
+        r = np.broadcast_to(sph[None, :, 3], x.shape)
+        return np.stack([x, y, z, r], axis=2)
+
+    def _maybe_near(self, qa, held_a, qb, held_b) -> np.ndarray:
+        sa, sb = self._grown(qa, held_a), self._grown(qb, held_b)
+        gap = (
+            np.linalg.norm(sa[:, :, None, :3] - sb[:, None, :, :3], axis=3)
+            - sa[:, :, None, 3]
+            - sb[:, None, :, 3]
+        )
+        return gap.min(axis=(1, 2)) < self.margin
+
+    def _clear(self, qa, held_a, qb, held_b) -> bool:
+        poses_a = {n: world_T_tcp(qa) @ t for n, t in held_a.items()}
+        poses_b = {n: world_T_tcp(qb) @ t for n, t in held_b.items()}
+        for na, pa in poses_a.items():
+            for nb, pb in poses_b.items():
+                gap = np.linalg.norm(pa.pos - pb.pos) - self.radius[na] - self.radius[nb]
+                if gap < self.margin:
+                    return False
+        c = self.clearance
+        for q, other, poses in ((qa, qb, poses_b), (qb, qa, poses_a)):
+            c.place(object(), [other], poses)
+            if c.distance(q) < self.margin:
+                return False
+        return True
+
+
+def replace_path(move: Move, path: TimedPath) -> Move:
+    """The move with another path."""
+    return Move(move.robot, path, move.name, move.settle_s)
 
 
 def build_schedule(

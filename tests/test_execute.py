@@ -1,9 +1,10 @@
 """Physics execution of hand-made schedules: contacts, failing steps, frames, realtime."""
 
+import mujoco
 import numpy as np
 import pytest
 
-from cell.execute import ExecutionParams, execute_schedule, reset_world
+from cell.execute import ExecutionParams, _Runner, execute_schedule, reset_world
 from cell.schedule import Fasten, Grasp, Move, Parallel, Release, Schedule
 from cell.world import World, part_pose, robot_configuration
 from planners.motion import time_parameterize
@@ -86,3 +87,27 @@ def test_frames_every_n_steps_and_reset(world, parking):
     reset_world(world, parking)
     with pytest.raises(InputError, match="starts 1 robots"):
         reset_world(world, parking[:1])
+
+
+def test_payload_torques_from_one_jacobian_equal_the_sum_over_parts(world, parking):
+    """A robot holding a welded pair: its arm torques from the group's centre of mass equal the
+    sum of each part's weight through its own point Jacobian (the Jacobian is affine in the
+    point)."""
+    m, d = world.model, world.data
+    reset_world(world, parking)
+    runner = _Runner(world, ExecutionParams(), None)
+    runner.grasp(0, "landing")
+    runner.grasp(0, "riser1")  # both welded to robot 0's gripper: one group of two
+    mujoco.mj_forward(m, d)
+    runner._compensate_payload()
+    got = d.qfrc_applied[runner.arm_dofs[0]].copy()
+    want = np.zeros(5)
+    jac = np.zeros((3, m.nv))
+    for name in ("landing", "riser1"):
+        body = world.part(name).body_id
+        mujoco.mj_jac(m, d, jac, None, d.xipos[body], world.robots[0].arm_link_5)
+        weight = -m.opt.gravity * m.body_mass[body]
+        want += jac[:, runner.arm_dofs[0]].T @ weight
+    assert np.linalg.norm(want) > 1e-3  # the parts lie metres away: a real lever
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+    reset_world(world, parking)

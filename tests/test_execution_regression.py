@@ -75,25 +75,26 @@ def test_stairs_2_is_built(stairs):
     }
 
 
-GRID = pytest.mark.xfail(
-    run=False,
-    reason="grid-2x2: after a cell is assembled, released robots find no path to any parking "
-    "spot and the replans run out (about 100 s)",
-)
+# grid-2x2 as `assembly-cell run grid-2x2 --patience 3`: 12 regrasps, about 20 hand-offs,
+# robots that let go with their chassis under the sheet (the paper's section 7 trap); the
+# longest test here (about 20 simulated minutes, a few minutes of wall time).
+GRID_PLANNING = {**PLANNING, "patience": 3.0}
 
 
 @pytest.mark.parametrize(
-    "name",
+    "name, planning",
     [
-        "simple-chair",
-        "chair",
-        pytest.param("grid-2x2", marks=GRID),
+        ("simple-chair", PLANNING),
+        ("chair", PLANNING),
+        pytest.param("grid-2x2", GRID_PLANNING, marks=pytest.mark.slow),
     ],
 )
-def test_builtin_task_is_built(name, cache):
+def test_builtin_task_is_built(name, planning, cache):
     task = builtin_task(name)
-    run = run_task(task, cache=cache, **PLANNING)
+    run = run_task(task, cache=cache, **planning)
     assert_built(run.execution)
+    assert run.execution.robots_busy_max <= task.robots
+    assert run.execution.moves >= len(task.parts) and run.execution.sim_s > 0
 
 
 def forced_handoff_plan(task, plan, session, cache, assembly="riser1"):

@@ -137,6 +137,60 @@ def test_enclosed_goal_gives_no_path_within_the_time_limit():
     assert result.validity_checks > 0
 
 
+def test_check_budget_stops_the_search_and_makes_it_independent_of_the_clock():
+    def ring(q):
+        return not 0.3 < max(abs(q[0] - 1.0), abs(q[1] - 1.0)) < 0.5
+
+    start, enclosed = config(-1.0, -1.0, 0.0), config(1.0, 1.0, 0.0)
+    result = plan_motion(start, enclosed, ring, BOUNDS, time_limit=30.0, seed=3, max_checks=500)
+    assert result.outcome is Outcome.NO_PATH and "500 checks" in result.reason
+    assert result.planning_time_s < 5.0
+    # RRT-Connect polls the budget once per iteration: a few checks past it at most.
+    assert 500 <= result.validity_checks < 600
+    goal = config(1.0, 0.0, 1.0)
+    runs = [
+        plan_motion(start, goal, wall_with_gap, BOUNDS, time_limit=30.0, seed=4, max_checks=4000)
+        for _ in range(2)
+    ]
+    assert all(r.found for r in runs)
+    np.testing.assert_array_equal(runs[0].waypoints, runs[1].waypoints)
+    assert runs[0].validity_checks == runs[1].validity_checks
+    with pytest.raises(InputError):
+        plan_motion(start, goal, free, BOUNDS, max_checks=0)
+
+
+def test_held_joints_are_not_planned():
+    arm = np.array(CANDLE)
+    bounds = BOUNDS.with_arm_fixed(arm)
+    assert bounds.free_joints.size == 0 and BOUNDS.free_joints.tolist() == [0, 1, 2, 3, 4]
+    seen = []
+
+    def wall(q):
+        seen.append(q.copy())
+        return wall_with_gap(q)
+
+    start, goal = config(-1.0, 0.0, 0.0), config(1.0, 0.0, 1.0)
+    path = plan_motion(start, goal, wall, bounds, seed=7, time_limit=5.0)
+    assert path.found and not path.direct
+    assert_ends(path, start, goal)
+    np.testing.assert_array_equal(path.waypoints[:, 3:], np.tile(arm, (len(path.waypoints), 1)))
+    assert all(np.array_equal(q[3:], arm) for q in seen)  # every state asked has the arm held
+    assert all(wall_with_gap(q) for q in fine_states(path.waypoints))
+    with pytest.raises(InputError):
+        plan_motion(start, config(1.0, 0.0, 1.0, (1.0, 2.0, -1.0, 3.0, 1.0)), free, bounds)
+    with pytest.raises(InputError):
+        MotionBounds((-1.0, -1.0), (1.0, 1.0), JOINT_HIGH, JOINT_LOW)
+
+
+def test_repeated_waypoints_from_joined_paths_are_dropped_and_the_end_kept():
+    q = config(0.0, 0.0, 0.0)
+    far = q + [0.6, 0.0, 0, 0, 0, 0, 0, 0]
+    noise = far + 1e-15  # a joined path's float noise: 1e-15 m takes ~1e-15 s
+    timed = time_parameterize([q, far, noise])
+    assert len(timed.times) == 2 and timed.duration == pytest.approx(0.75)
+    np.testing.assert_allclose(timed.configs[-1], noise, rtol=0, atol=1e-14)
+
+
 def test_is_valid_errors_reach_the_caller():
     def broken(q):
         if q[0] > 0.0:

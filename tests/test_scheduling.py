@@ -6,22 +6,24 @@ import numpy as np
 import pytest
 
 from cell.kinematics import world_T_tcp
-from cell.schedule import Fasten, Grasp, Move, Release
+from cell.schedule import Fasten, Grasp, Move, Parallel, Release
 from planners.allocation import Assemble, allocate
 from planners.csp import Variable
 from planners.domains import Domain, DomainCache
 from planners.execution import CellSession, ExcludingDomainCache
 from planners.grasp_planning import plan_task
-from planners.motion import wrap_angle
+from planners.motion import time_parameterize, wrap_angle
 from planners.plan import Holding, Plan
 from planners.scheduling import (
     MotionPlanningError,
+    ParallelPacker,
     Scheduler,
     _Cell,
     build_schedule,
     exclude_key_variable,
 )
 from scenarios.builtin import builtin_task
+from scenarios.poses import Pose
 
 
 @pytest.fixture(scope="module")
@@ -39,6 +41,14 @@ def planned(tmp_path_factory):
     return task, session, plan, allocation, sched
 
 
+def flat(steps):
+    """The steps with every Parallel replaced by its moves (in order)."""
+    out = []
+    for s in steps:
+        out.extend(s.moves if isinstance(s, Parallel) else (s,))
+    return out
+
+
 def same_config(a, b, tol=1e-6) -> bool:
     d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
     d[2] = float(wrap_angle(d[2]))
@@ -48,7 +58,7 @@ def same_config(a, b, tol=1e-6) -> bool:
 def test_moves_are_continuous_per_robot(planned):
     task, _, _, _, sched = planned
     at = {r: q for r, q in enumerate(sched.schedule.initial)}
-    for step in sched.schedule.steps:
+    for step in flat(sched.schedule.steps):
         if isinstance(step, Move):
             assert same_config(step.path.sample(0.0), at[step.robot]), step.name
             assert step.path.duration > 0
@@ -57,12 +67,12 @@ def test_moves_are_continuous_per_robot(planned):
 
 def test_grasps_are_approached_and_reach_the_planned_grasp(planned):
     task, _, plan, _, sched = planned
-    steps = sched.schedule.steps
+    steps = flat(sched.schedule.steps)
     grasps = [k for k, s in enumerate(steps) if isinstance(s, Grasp)]
     assert len(grasps) == len(task.parts)
     for k in grasps:
-        before = steps[k - 1]
-        assert isinstance(before, Move) and before.robot == steps[k].robot
+        before = next(s for s in steps[k - 1 :: -1] if s.robots == steps[k].robots)
+        assert isinstance(before, Move)
         assert "approach" in before.name
         op = next(i for i, o in enumerate(task.sequence) if o.initial and o.output == steps[k].part)
         holding = plan.values[Variable(op, steps[k].part)]
@@ -74,7 +84,7 @@ def test_grasps_are_approached_and_reach_the_planned_grasp(planned):
 
 def test_fasten_after_every_input_arrives_and_before_releases(planned):
     task, _, _, allocation, sched = planned
-    steps = sched.schedule.steps
+    steps = flat(sched.schedule.steps)
     fastens = [k for k, s in enumerate(steps) if isinstance(s, Fasten)]
     assemblies = [e for e in allocation.events if isinstance(e, Assemble)]
     assert len(fastens) == len(assemblies) == len(task.operations)
@@ -94,13 +104,14 @@ def test_fasten_after_every_input_arrives_and_before_releases(planned):
 
 def test_released_robots_park(planned):
     _, _, _, _, sched = planned
-    steps = sched.schedule.steps
+    steps = flat(sched.schedule.steps)
     assert sched.waits == ()
     for k, s in enumerate(steps):
         if isinstance(s, Release):
             moves = [m for m in steps[k + 1 :] if isinstance(m, Move) and m.robot == s.robot]
-            index, park = next((i, m) for i, m in enumerate(moves) if "park" in m.name)
-            assert index <= 1
+            index, park = next((i, m) for i, m in enumerate(moves) if m.name.endswith("park"))
+            before = [m.name.rsplit(": ", 1)[1] for m in moves[:index]]
+            assert before in ([], ["retreat"], ["back out"], ["retreat", "back out"])
             assert same_config(park.path.sample(1e9), sched.schedule.initial[s.robot])
 
 
@@ -147,3 +158,106 @@ def test_excluding_cache_drops_exactly_the_excluded_values():
     assert kept.labels == ("x", "z")
     assert np.array_equal(kept.configs, configs[[0, 2]])
     assert exclude_key_variable(v, configs[1])[1] == v
+
+
+def timeline_collides(checker, a: Move, da: float, b: Move, db: float, dt=0.01) -> bool:
+    """Whether the two moves, started at da and db, ever touch (pair world, fingers open)."""
+    end = max(da + a.path.duration, db + b.path.duration)
+    return any(
+        checker.robots_collide(a.path.sample(t - da), b.path.sample(t - db))
+        for t in np.arange(0.0, end + dt, dt)
+    )
+
+
+def start_delay(move: Move) -> float:
+    """How long a packed move holds its start (0 when it starts with the group)."""
+    times, configs = move.path.times, move.path.configs
+    return float(times[1]) if len(times) > 1 and np.array_equal(configs[0], configs[1]) else 0.0
+
+
+def drive(robot, start, goal, speed=0.5):
+    return Move(robot, time_parameterize(np.array([start, goal]), base_speed=speed), f"{robot}")
+
+
+def test_parallel_packing_merges_moves_apart_and_delays_or_separates_crossing_ones(planned):
+    task, session, *_ = planned
+    scheduler = Scheduler(task, session.checker, seed=0)
+    packer = ParallelPacker(task, session.checker, scheduler.clearance, scheduler.p)
+    home = scheduler.parking[0][3:]
+
+    def q(x, y):
+        return np.r_[x, y, 0.0, home]
+
+    # 4 m apart all the way: one Parallel, both starting at once, no contact.
+    a, b = drive(0, q(0.0, 0.0), q(1.0, 0.0)), drive(1, q(0.0, 4.0), q(1.4, 4.0), 0.7)
+    packed = packer.pack([a, b], {})
+    assert len(packed) == 1 and isinstance(packed[0], Parallel)
+    assert [start_delay(m) for m in packed[0].moves] == [0.0, 0.0]
+    assert packed[0].moves[1].path.duration == pytest.approx(b.path.duration)
+    # b follows a along its line, faster: together they would touch near a's end (b is planned
+    # with a already there); the packer delays b or runs it after a.
+    b = drive(1, q(-0.8, 0.0), q(0.35, 0.0), 0.7)
+    assert not session.checker.robots_collide(a.path.sample(9.0), b.path.sample(9.0))
+    assert timeline_collides(session.checker, a, 0.0, b, 0.0)
+    packed = packer.pack([a, b], {})
+    if len(packed) == 1:
+        moves = packed[0].moves
+        delay = start_delay(moves[1])
+        assert delay > 0.0
+        assert not timeline_collides(session.checker, moves[0], 0.0, moves[1], 0.0)
+    else:
+        assert [s.robot for s in packed] == [0, 1]
+    # the same robot twice, or a grasp in between, never runs in parallel
+    c = drive(0, q(1.0, 0.0), q(1.0, 1.0))
+    assert len(packer.pack([a, c], {})) == 2
+    assert len(packer.pack([a, Grasp(1, "landing"), b], {})) == 3
+
+
+def test_parallel_steps_of_a_real_schedule_never_touch(planned):
+    task, session, _, _, sched = planned
+    parallel = [s for s in sched.schedule.steps if isinstance(s, Parallel)]
+    assert parallel, "stairs-2 has moves that can overlap (parks, far-apart approaches)"
+    for step in parallel:
+        moves = step.moves
+        assert len({m.robot for m in moves}) == len(moves)
+        for i, a in enumerate(moves):
+            for b in moves[i + 1 :]:
+                assert not timeline_collides(session.checker, a, 0.0, b, 0.0, dt=0.05), step.name
+    serial = replace(sched.schedule, steps=tuple(flat(sched.schedule.steps)))
+    assert sched.schedule.motion_duration < serial.motion_duration
+
+
+def test_way_out_drives_straight_away_from_a_neighbour(planned):
+    task, session, *_ = planned
+    scheduler = Scheduler(task, session.checker, seed=0)
+    configs = np.array(scheduler.parking, dtype=float)
+    configs[0, :3] = (0.0, 0.0, 0.0)
+    configs[1, :3] = (0.0, 0.39, 0.0)  # side by side, 0.386 m wide over the wheels: 4 mm apart
+    cell = _Cell(task, configs)
+    assert not scheduler.roomy(cell, 0, configs[0])
+    path = scheduler.way_out(
+        cell, 0, configs[0], Pose(configs[1, :3] * [1, 1, 0]), lambda g: scheduler.roomy(cell, 0, g)
+    )
+    assert path is not None and len(path) >= 2
+    np.testing.assert_array_equal(path[:, 2:], np.tile(configs[0, 2:], (len(path), 1)))
+    step = path[-1, :2] - path[0, :2]
+    assert step[1] < 0 and abs(step[0]) < 1e-9  # straight away from robot 1 (-y, a part axis)
+    assert scheduler.roomy(cell, 0, path[-1])
+    assert not any(session.checker.robots_collide(p, configs[1]) for p in path)
+
+
+def test_undone_moves_leave_no_trace(planned):
+    task, session, *_ = planned
+    scheduler = Scheduler(task, session.checker, seed=0)
+    scheduler.spot_of = {r: r for r in range(task.robots)}
+    cell = _Cell(task, scheduler.parking)
+    snap = scheduler._snapshot(cell)
+    out = scheduler.parking[0].copy()
+    out[:2] *= 0.7
+    scheduler.plan_move(cell, 0, out, "0 out")
+    scheduler.park(cell, 0, "0 back")
+    assert len(scheduler.steps) == 2 and scheduler.carried
+    scheduler._restore(cell, snap)
+    assert scheduler.steps == [] and scheduler.stats == [] and scheduler.carried == {}
+    np.testing.assert_array_equal(cell.q, scheduler.parking)
+    assert scheduler.spot_of == {r: r for r in range(task.robots)} and scheduler.moves == 0
