@@ -2,11 +2,12 @@
 
 A value is a configuration q = (x, y, yaw, q1..q5) and the `Label` (part, grasp) it realises:
 every grasp of every part of the assembly, several base placements per grasp through the
-analytic IK, kept only if stable, within the cell, free of self-collision, of the floor and of
-the operation's whole output assembly at the operation pose (the grasped part's contact with
-the fingers excepted). Domains are deterministic for the sampling parameters, cached on disk
-keyed by the task's content and those parameters, and shuffled per run by the run's seed, as
-in the paper's experiments.
+analytic IK, kept only if stable (the assembly's weight torque about the grasp within the
+gripper torque limit, a domain parameter), within the cell, free of self-collision, of the floor
+and of the operation's whole output assembly at the operation pose (the grasped part's contact
+with the fingers excepted). Domains are deterministic for the parameters, cached on disk keyed
+by the task's content and those parameters, and shuffled per run by the run's seed, as in the
+paper's experiments.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from __future__ import annotations
 import hashlib
 import io
 import json
+import math
 import os
 import sys
 import time
@@ -24,17 +26,20 @@ from typing import Protocol
 
 import numpy as np
 
+import scenarios.geometry
+import scenarios.grasps
 from cell import kinematics
 from cell.kinematics import grasp_configurations
 from planners.csp import Label, Variable
+from scenarios.errors import InputError
 from scenarios.files import write_bytes_atomic
 from scenarios.geometry import assembly_mass_com, part_lowest_z
-from scenarios.grasps import grasp_is_stable
+from scenarios.grasps import GRIPPER_TORQUE_LIMIT, grasp_torque
 from scenarios.poses import Pose, axis_angle_quat
 from scenarios.task import Task
 from scenarios.taskfile import dumps_task
 
-DOMAIN_FORMAT = 2
+DOMAIN_FORMAT = 3
 """Bumped whenever the sampling or the filters change, so stale cache entries are ignored."""
 
 
@@ -50,10 +55,25 @@ class DomainChecker(Protocol):
 
 @dataclass(frozen=True)
 class DomainParams:
-    """How densely grasping configurations are sampled; part of the cache key."""
+    """How densely grasping configurations are sampled and the stability check's gripper
+    torque limit (N m; default the YouBot wrist's 1.0, scenarios.grasps); part of the cache key."""
 
     base_samples: int = 24
     sampling_seed: int = 0
+    torque_limit: float = GRIPPER_TORQUE_LIMIT
+
+    def __post_init__(self):
+        limit = self.torque_limit
+        if isinstance(limit, bool) or not isinstance(limit, (int, float)):
+            raise InputError(f"torque limit must be a number of N m, got {limit!r}")
+        if not math.isfinite(limit) or limit <= 0:
+            raise InputError(f"torque limit must be a finite number of N m > 0, got {limit!r}")
+        object.__setattr__(self, "torque_limit", float(limit))
+
+    @property
+    def stability_relaxed(self) -> bool:
+        """Whether grasps beyond the YouBot's own torque limit are accepted."""
+        return self.torque_limit > GRIPPER_TORQUE_LIMIT
 
 
 DEFAULT_PARAMS = DomainParams()
@@ -72,14 +92,39 @@ class DomainStats:
     floor_collision: int = 0
     assembly_collision: int = 0
     kept: int = 0
+    mass_kg: float = 0.0
+    torque_limit: float = GRIPPER_TORQUE_LIMIT
+    least_unstable_torque: float | None = None
+
+    @property
+    def too_heavy(self) -> bool:
+        """Whether stability removed most grasps: the assembly outweighs one gripper."""
+        return self.grasps > 0 and self.unstable_grasps >= self.grasps / 2
 
     def explain(self, what: str) -> str:
+        removed = (
+            f"removed: {self.unreachable} out of reach or joint limits, {self.outside_cell} "
+            f"outside the cell, {self.self_collision} self-collision, {self.floor_collision} "
+            f"floor collision, {self.assembly_collision} assembly collision"
+        )
+        if self.too_heavy:
+            others = self.grasps - self.unstable_grasps
+            rest = (
+                f"; of the {self.base_samples} base samples of the other {others} grasps {removed}"
+                if others
+                else ""
+            )
+            return (
+                f"{what} has an empty domain: the assembly ({self.mass_kg:.3g} kg) is too heavy "
+                f"for one gripper: {self.unstable_grasps} of {self.grasps} grasps load the wrist "
+                f"beyond the gripper torque limit of {self.torque_limit:g} N m (the least loaded "
+                f"of them {self.least_unstable_torque or 0.0:.3g} N m){rest}; --torque-limit N_M "
+                "relaxes the stability check"
+            )
         return (
-            f"{what} has an empty domain: {self.grasps} grasps ({self.unstable_grasps} unstable) "
-            f"x {self.base_samples} base samples tried; removed: {self.unreachable} out of reach "
-            f"or joint limits, {self.outside_cell} outside the cell, {self.self_collision} "
-            f"self-collision, {self.floor_collision} floor collision, {self.assembly_collision} "
-            "assembly collision; raise --base-samples, add grasps or move the operation pose"
+            f"{what} has an empty domain: {self.grasps} grasps ({self.unstable_grasps} unstable "
+            f"beyond {self.torque_limit:g} N m) x {self.base_samples} base samples tried; "
+            f"{removed}; raise --base-samples, add grasps or move the operation pose"
         )
 
 
@@ -110,22 +155,32 @@ def holding_configurations(
     world_T_parts: Mapping[str, Pose],
     checker: DomainChecker,
     params: DomainParams,
-    rng: np.random.Generator,
+    rng_key: tuple,
 ) -> Domain:
-    """Configurations that hold `assembly` with its parts at `world_T_parts` (the obstacles)."""
+    """Configurations that hold `assembly` with its parts at `world_T_parts` (the obstacles).
+
+    Each grasp samples its base placements from its own generator (seeded by `rng_key`, the
+    part and the grasp index), so a grasp's values do not depend on which other grasps the
+    stability check removed: the domain at a lower torque limit is exactly the values of the
+    domain at a higher one whose grasps are stable at the lower limit."""
     half = np.asarray(task.cell_size, dtype=float) / 2.0
-    stats = dict.fromkeys(DomainStats.__dataclass_fields__, 0)
+    stats: dict = dict.fromkeys(DomainStats.__dataclass_fields__, 0)
+    stats["mass_kg"], _ = assembly_mass_com(task, assembly)
+    stats["torque_limit"] = params.torque_limit
+    unstable: list[float] = []
     configs: list[np.ndarray] = []
     labels: list[Label] = []
     for part in task.assembly_parts(assembly):
         for gi, grasp in enumerate(task.grasps(part)):
             stats["grasps"] += 1
             world_T_goal = world_T_parts[part] @ task.goal[part].inverse()
-            if not grasp_is_stable(task, assembly, part, grasp, world_T_goal):
-                stats["unstable_grasps"] += 1
+            torque = grasp_torque(task, assembly, part, grasp, world_T_goal)
+            if torque > params.torque_limit:
+                unstable.append(torque)
                 continue
             world_T_tcp = world_T_parts[part] @ grasp.part_T_tcp
             stats["base_samples"] += params.base_samples
+            rng = _variable_rng(params, *rng_key, part, gi)
             candidates = grasp_configurations(world_T_tcp, params.base_samples, rng)
             stats["unreachable"] += max(0, params.base_samples - len(candidates))
             for q in candidates:
@@ -143,6 +198,8 @@ def holding_configurations(
                     configs.append(q)
                     labels.append(Label(part, gi))
     stats["kept"] = len(labels)
+    stats["unstable_grasps"] = len(unstable)
+    stats["least_unstable_torque"] = min(unstable) if unstable else None
     return Domain(np.array(configs).reshape(-1, 8), labels, DomainStats(**stats))
 
 
@@ -174,14 +231,17 @@ def _turn(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def handoff_frames(
     task: Task, former: int, latter: int, assembly: str, grasps: Iterable[Label] = ()
 ) -> list[Pose]:
-    """Where Algorithm 2 may hold `assembly` (its goal-frame pose), best guesses first.
+    """Where a giver may carry `assembly` for Algorithm 2 (its goal-frame pose), best first.
 
     First the paper's single location: the assembly's centre of mass at the task's hand-off
     position, oriented by the hand-off quaternion. Then, only tried when that fails: the
     orientations the assembly has at the former and at the latter operation, and for each
     grasp in `grasps` (the giver's and the taker's) the orientations that turn its approach
-    horizontal, where the arm reaches best, towards the four sides. All at the hand-off
-    position, kept only where the assembly stays clear of the floor.
+    horizontal, where the arm reaches best, towards the four sides, all at the hand-off
+    position; last the latter operation's own pose (the taker then holds it where it will be
+    used). Kept only where the assembly stays clear of the floor. The hand-off at the former
+    operation's site, where its team still holds the assembly, is not a carry frame (see
+    planners.grasp_planning).
     """
     _, com = assembly_mass_com(task, assembly)
     site = task.handoff.pos
@@ -195,16 +255,28 @@ def handoff_frames(
         approach = goal_T_tcp.rotation[:, 2]
         for side in ((1, 0, 0), (0, 1, 0), (-1, 0, 0), (0, -1, 0)):
             orientations.append(_turn(approach, np.array(side, dtype=float)))
+    candidates = [Pose(site - Pose((0, 0, 0), q).apply(com), q) for q in orientations]
+    candidates.append(task.sequence[latter].world_T_goal)
     frames: list[Pose] = []
-    for quat in orientations:
-        rotated = Pose((0, 0, 0), quat)
-        frame = Pose(site - rotated.apply(com), quat)
-        lowest = min(
-            part_lowest_z(task.part(p), frame @ task.goal[p]) for p in task.assembly_parts(assembly)
-        )
-        if lowest >= HANDOFF_FLOOR_CLEARANCE and frame not in frames:
+    for frame in candidates:
+        if clear_of_floor(task, assembly, frame) and frame not in frames:
             frames.append(frame)
     return frames
+
+
+def clear_of_floor(task: Task, assembly: str, world_T_goal: Pose) -> bool:
+    """Whether the assembly at this pose keeps HANDOFF_FLOOR_CLEARANCE under its lowest point."""
+    lowest = min(
+        part_lowest_z(task.part(p), world_T_goal @ task.goal[p])
+        for p in task.assembly_parts(assembly)
+    )
+    return lowest >= HANDOFF_FLOOR_CLEARANCE
+
+
+def label_torque(task: Task, assembly: str, label: Label, world_T_goal: Pose) -> float:
+    """Weight torque (N m) of `assembly` at `world_T_goal` about the TCP of grasp `label`."""
+    grasp = task.grasps(label.part)[label.grasp]
+    return grasp_torque(task, assembly, label.part, grasp, world_T_goal)
 
 
 HANDOFF_FLOOR_CLEARANCE = 0.03
@@ -223,9 +295,27 @@ def build_domains(
     domains: dict[Variable, Domain] = {}
     for v in task_variables(task):
         poses = operation_part_poses(task, v.op)
-        rng = _variable_rng(params, v.op, v.assembly)
-        domains[v] = holding_configurations(task, v.assembly, poses, checker, params, rng)
+        key = (v.op, v.assembly)
+        domains[v] = holding_configurations(task, v.assembly, poses, checker, params, key)
     return domains
+
+
+def value_torques(task: Task, v: Variable, domain: Domain) -> np.ndarray:
+    """The weight torque (N m) each value of v's domain puts on its gripper at v's operation."""
+    pose = task.sequence[v.op].world_T_goal
+    return np.array([label_torque(task, v.assembly, lab, pose) for lab in domain.labels])
+
+
+def least_torque_limit(task: Task, domains: Mapping[Variable, Domain]) -> tuple[float, Variable]:
+    """The smallest gripper torque limit (N m) at which no domain is empty, and the variable
+    that sets it, from domains built at a higher limit (by the subset property of
+    holding_configurations, exact for the same sampling); inf when one is empty already."""
+    need = {
+        v: float(value_torques(task, v, d).min()) if len(d) else math.inf
+        for v, d in domains.items()
+    }
+    worst = max(need, key=need.__getitem__)
+    return need[worst], worst
 
 
 def task_variables(task: Task) -> list[Variable]:
@@ -242,9 +332,9 @@ def handoff_domain(
 ) -> Domain:
     """Configurations holding `assembly` with its goal frame at `world_T_goal` (Q of
     Algorithm 2)."""
-    rng = _variable_rng(params, "handoff", assembly, world_T_goal.pos.tolist())
+    key = ("handoff", assembly, world_T_goal.pos.tolist(), world_T_goal.quat.tolist())
     poses = handoff_part_poses(task, assembly, world_T_goal)
-    return holding_configurations(task, assembly, poses, checker, params, rng)
+    return holding_configurations(task, assembly, poses, checker, params, key)
 
 
 def shuffled(domains: Mapping[Variable, Domain], seed: int) -> dict[Variable, Domain]:
@@ -269,7 +359,8 @@ def cache_key(task: Task, params: DomainParams, salt: str = "") -> str:
     h.update(json.dumps(asdict(params), sort_keys=True).encode())
     h.update(f"{DOMAIN_FORMAT}:{salt}".encode())
     h.update(YOUBOT_XML.read_bytes())
-    for module in (kinematics, sys.modules[__name__]):
+    modules = (kinematics, scenarios.grasps, scenarios.geometry, sys.modules[__name__])
+    for module in modules:
         h.update(Path(module.__file__).read_bytes())
     return h.hexdigest()[:32]
 

@@ -2,7 +2,16 @@
 
 This is the one place that wires the abstract planners to the cell: the collision constraint
 between two variables is the cell's MuJoCo robot-robot query on their configurations, and the
-hand-off CSP draws its values from a domain at the task's hand-off location.
+hand-off CSP draws its values from a domain at a hand-off site.
+
+Hand-off sites, in order: the carry frames of `planners.domains.handoff_frames` (the paper's
+hand-off location first), where the giver brings the assembly alone, so its grasp must hold
+the assembly within the torque limit both at the former operation's pose and at the frame;
+then the former operation's own site once it is done, where its team still holds the
+assembly: the giver is the robot of the former operation at its operation configuration (it
+does not move), and the first taker must clear every robot of that team. Every other value
+holds the assembly alone and is stable. A large assembly (a long partial staircase) often has
+no carrier: the grasps that built it hold parts at its ends, far from its centre of mass.
 """
 
 from __future__ import annotations
@@ -12,24 +21,34 @@ import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
+import numpy as np
+
 from cell.kinematics import world_T_tcp
 from planners.anytime import anytime
-from planners.csp import GraspCSP, GraspPlan, GraspProblem, Variable
+from planners.csp import GraspCSP, GraspPlan, GraspProblem, Stop, Variable
 from planners.domains import (
     DEFAULT_PARAMS,
     Domain,
     DomainCache,
     DomainParams,
     handoff_frames,
+    label_torque,
     shuffled,
 )
 from planners.naive import naive
 from planners.plan import HandoffStep, Holding, LinkState, Plan, task_digest
 from planners.regrasp import RegraspPlan, endpoint_values, plan_regrasp, regrasp_endpoints
 from scenarios.errors import InfeasibleError, InputError
+from scenarios.geometry import assembly_mass_com
+from scenarios.poses import Pose
 from scenarios.task import Task
 
 PLANNERS = ("naive", "anytime")
+
+
+class HandoffError(InfeasibleError):
+    """Algorithm 2 found no hand-off chain for a regrasp of an otherwise complete grasp plan
+    (not a time-out: Algorithm 1 had a plan)."""
 
 
 @dataclass(frozen=True)
@@ -44,6 +63,10 @@ class PlanningResult:
     regrasp_s: float
     planning_s: float
     collision_checks: int
+    params: DomainParams = DEFAULT_PARAMS
+    regrasp_wall_s: tuple[float, ...] = ()
+    """Per regrasp: Algorithm 2 with its hand-off sites and domains (RegraspPlan.elapsed_s is
+    the search alone)."""
 
 
 def build_problem(task: Task, domains: Mapping[Variable, Domain], checker) -> GraspProblem:
@@ -96,12 +119,15 @@ def plan_task(
             local_search=local_search,
             progress=progress,
         )
+    if grasp_plan.stop is Stop.INFEASIBLE:
+        raise InfeasibleError(grasp_plan.message + _stability_note(task, domains, params))
     assignment = grasp_plan.require()
     csp = problem.csp
     checks = problem.collision_checks
 
+    values = holdings(csp, domains, assignment)
     t1 = time.perf_counter()
-    links, regrasps = [], []
+    links, regrasps, regrasp_wall = [], [], []
     for lid, link in enumerate(csp.links):
         former = link.sources[0][0].op
         latter, assembly = link.target.op, link.target.assembly
@@ -109,19 +135,27 @@ def plan_task(
         steps: tuple[HandoffStep, ...] = ()
         frame = None
         if not transfer:
-            rp, steps, frame = _plan_handoff(
-                task, checker, csp, assignment, lid, params, cache, seed, max_handoff_steps
+            team = tuple(h for v, h in values.items() if v.op == former)
+            started = time.perf_counter()
+            rp, steps, frame = plan_handoff(
+                task,
+                checker,
+                csp,
+                assignment,
+                lid,
+                team,
+                params=params,
+                cache=cache,
+                seed=seed,
+                max_steps=max_handoff_steps,
             )
+            regrasp_wall.append(time.perf_counter() - started)
             regrasps.append(rp)
             checks += rp.collision_checks
         imposed = lid in grasp_plan.imposed
         links.append(LinkState(former, latter, assembly, imposed, transfer, steps, frame))
     regrasp_s = time.perf_counter() - t1
 
-    values = {
-        v: Holding(csp.domains[k][assignment[k]], domains[v].configs[assignment[k]])
-        for k, v in enumerate(csp.variables)
-    }
     plan = Plan(task.name, task_digest(task), planner, seed, values, tuple(links))
     return PlanningResult(
         plan=plan,
@@ -132,48 +166,158 @@ def plan_task(
         regrasp_s=regrasp_s,
         planning_s=grasp_plan.elapsed_s + regrasp_s,
         collision_checks=checks,
+        params=params,
+        regrasp_wall_s=tuple(regrasp_wall),
     )
 
 
-def _plan_handoff(task, checker, csp, assignment, lid, params, cache, seed, max_steps):
-    """Algorithm 2 at the first hand-off frame where it succeeds (see handoff_frames)."""
+def holdings(
+    csp: GraspCSP, domains: Mapping[Variable, Domain], assignment
+) -> dict[Variable, Holding]:
+    """Every variable's value of an assignment: its label and configuration."""
+    return {
+        v: Holding(csp.domains[k][assignment[k]], domains[v].configs[assignment[k]])
+        for k, v in enumerate(csp.variables)
+    }
+
+
+def _stability_note(task: Task, domains: Mapping[Variable, Domain], params: DomainParams) -> str:
+    """Why domains may be too small to fit an operation: stability removed most grasps."""
+    heavy = [(v, d) for v, d in domains.items() if d.stats.too_heavy]
+    if not heavy:
+        return ""
+    v, d = min(heavy, key=lambda vd: len(vd[1]))
+    return (
+        f"; the stability check removed most grasps of {len(heavy)} variables (the tightest: "
+        f"{v.assembly!r} at {task.sequence[v.op].name!r}, {d.stats.mass_kg:.3g} kg, "
+        f"{d.stats.unstable_grasps} of {d.stats.grasps} grasps beyond {params.torque_limit:g} "
+        f"N m, {len(d)} values left): the assembly is too heavy for one gripper at most grasps; "
+        "--torque-limit N_M relaxes the check"
+    )
+
+
+@dataclass(frozen=True)
+class _Site:
+    """Where Algorithm 2 holds the assembly: a carry frame (no team) or the former
+    operation's site, where `team` (every robot of that operation) still holds it."""
+
+    frame: Pose
+    where: str
+    team: tuple[Holding, ...] = ()
+
+
+def plan_handoff(
+    task: Task,
+    checker,
+    csp: GraspCSP,
+    assignment,
+    lid: int,
+    team: tuple[Holding, ...],
+    *,
+    params: DomainParams = DEFAULT_PARAMS,
+    cache: DomainCache,
+    seed: int = 0,
+    max_steps: int = 3,
+) -> tuple[RegraspPlan, tuple[HandoffStep, ...], Pose]:
+    """Algorithm 2 for link `lid`, which `assignment` leaves a regrasp, at the first hand-off
+    site where it succeeds (module docstring); `team`: the former operation's values.
+    Returns the chain's plan, its steps and the site's frame; HandoffError naming every
+    site tried and why it failed when there is none."""
     link = csp.links[lid]
     former, latter, assembly = link.sources[0][0].op, link.target.op, link.target.assembly
     initial, goal = regrasp_endpoints(csp, assignment, lid)
-    tried = []
+    limit = params.torque_limit
+    former_pose = task.sequence[former].world_T_goal
+    carry = {lab: label_torque(task, assembly, lab, former_pose) for lab in sorted(initial)}
+    carriers = [lab for lab, torque in carry.items() if torque <= limit]
+    tried: list[str] = []
+    unstable = False
+    sites = []
+    if carriers:
+        frames = handoff_frames(task, former, latter, assembly, [*sorted(initial), goal])
+        frames = [f for f in frames if f != former_pose]  # there the team is still holding
+        sites += [_Site(f, f"carry frame {i}") for i, f in enumerate(frames)]
+    else:
+        unstable = True
+        tried.append(
+            f"no grasp of {task.sequence[former].name!r} can carry it away alone "
+            f"({min(carry.values()):.2f} to {max(carry.values()):.2f} N m > {limit:g} N m)"
+        )
+    sites.append(_Site(former_pose, "the former operation's site", tuple(team)))
     checks = 0
-    for frame in handoff_frames(task, former, latter, assembly, [*sorted(initial), goal]):
-        domain = cache.handoff(task, assembly, frame, checker, params)
-        handoff = shuffled({None: domain}, seed)[None]
-        q_initial, q_goal = endpoint_values(handoff.labels, initial, goal)
-
-        def collides(a: int, b: int, handoff=handoff) -> bool:
-            return checker.robots_collide(handoff.configs[a], handoff.configs[b])
-
-        rp = plan_regrasp(q_initial, q_goal, handoff.labels, collides, max_steps=max_steps)
+    for site in sites:
+        goal_torque = label_torque(task, assembly, goal, site.frame)
+        if goal_torque > limit:
+            unstable = True
+            tried.append(f"{site.where}: the taker's grasp carries {goal_torque:.2f} N m")
+            continue
+        if site.team:
+            starts = {h.label for h in site.team} & initial
+        else:
+            starts = {
+                lab for lab in carriers if label_torque(task, assembly, lab, site.frame) <= limit
+            }
+        if not starts:
+            unstable = True
+            tried.append(f"{site.where}: no carrier's grasp is stable there")
+            continue
+        domain = shuffled({None: cache.handoff(task, assembly, site.frame, checker, params)}, seed)[
+            None
+        ]
+        rp, steps = _regrasp_at(site, domain, starts, goal, checker, max_steps)
         checks += rp.collision_checks
         if rp.solved:
-            steps = tuple(
-                HandoffStep(
-                    Holding(handoff.labels[h.giver], handoff.configs[h.giver]),
-                    Holding(handoff.labels[h.taker], handoff.configs[h.taker]),
-                )
-                for h in rp.handoffs
-            )
-            return dataclasses.replace(rp, collision_checks=checks), steps, frame
-        tried.append(f"{len(q_initial)} givers/{len(q_goal)} takers of {len(handoff)}")
-    raise InfeasibleError(
+            return dataclasses.replace(rp, collision_checks=checks), steps, site.frame
+        n_goal = sum(lab == goal for lab in domain.labels)
+        pool = [h.label for h in site.team] if site.team else domain.labels
+        n_start = sum(lab in starts for lab in pool)
+        tried.append(f"{site.where}: {n_start} givers/{n_goal} takers of {len(domain)}")
+    mass, _ = assembly_mass_com(task, assembly)
+    hint = "--base-samples N samples more configurations"
+    if unstable:
+        hint = f"--torque-limit N_M relaxes the stability check (now {limit:g} N m); " + hint
+    raise HandoffError(
         f"no hand-off chain (up to {max_steps} intermediate hand-offs) regrasps {assembly!r} "
-        f"from {sorted(initial)} to {goal} at any of {len(tried)} hand-off frames "
-        f"({'; '.join(tried)}); move the hand-off location or raise --base-samples"
+        f"({mass:.2f} kg) from {sorted(initial)} to {goal}: {'; '.join(tried)}; {hint}"
     )
+
+
+def _regrasp_at(site: _Site, domain: Domain, starts, goal, checker, max_steps):
+    """Algorithm 2 over the domain at one site; the configurations of the team (if any) with
+    labels in `starts` are the first givers, and a first taker must clear the whole team."""
+    n = len(domain)
+    labels = list(domain.labels) + [h.label for h in site.team]
+    configs = np.vstack([domain.configs, *[h.config[None] for h in site.team]])
+    extra = 0
+    q_initial, q_goal = endpoint_values(domain.labels, () if site.team else starts, goal)
+    if site.team:
+        q_initial = [q for q in range(n, len(labels)) if labels[q] in starts]
+
+    def collides(a: int, b: int) -> bool:
+        nonlocal extra
+        if max(a, b) >= n:  # a team member gives: the other value must clear the whole team
+            extra += len(site.team) - 1
+            other = configs[min(a, b)]
+            return any(checker.robots_collide(h.config, other) for h in site.team)
+        return checker.robots_collide(configs[a], configs[b])
+
+    rp = plan_regrasp(q_initial, q_goal, labels, collides, max_steps=max_steps, q_any=range(n))
+    rp = dataclasses.replace(rp, collision_checks=rp.collision_checks + extra)
+    steps = tuple(
+        HandoffStep(
+            Holding(labels[h.giver], configs[h.giver]), Holding(labels[h.taker], configs[h.taker])
+        )
+        for h in rp.handoffs
+    )
+    return rp, steps
 
 
 def verify_plan(
     plan: Plan, task: Task, checker, tolerance_m: float = 1e-3, tolerance_rad: float = 1e-3
 ) -> list[str]:
     """Fresh checks of a plan: every configuration reaches its grasp and no two robots of an
-    operation or a hand-off collide. Returns the problems found ([] for a valid plan)."""
+    operation or a hand-off collide, nor the first taker of a hand-off at an operation's site
+    and that operation's robots. Returns the problems found ([] for a valid plan)."""
     problems = []
 
     def check_reach(what: str, world_T_part, h: Holding) -> None:
@@ -209,6 +353,14 @@ def verify_plan(
         for s, step in enumerate(link.handoffs):
             if checker.robots_collide(step.giver.config, step.taker.config):
                 problems.append(f"hand-off {s} of {link.assembly!r}: giver and taker collide")
+        if link.handoffs and link.world_T_handoff == task.sequence[link.former].world_T_goal:
+            taker = link.handoffs[0].taker
+            for va, ha in by_op.get(link.former, []):
+                if checker.robots_collide(ha.config, taker.config):
+                    problems.append(
+                        f"hand-off 0 of {link.assembly!r} at the operation site: the taker "
+                        f"collides with the robot at {va}"
+                    )
     return problems
 
 

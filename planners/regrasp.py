@@ -5,7 +5,9 @@ one hand-off domain Q (value indices with labels). For steps = 0, 1, ..., max_st
 i has variables giver_i and taker_i with a collision constraint c(giver_i, taker_i); for
 i > 0 the transfer constraint t(taker_{i-1}, giver_i) (same part, same grasp) says the taker
 of one hand-off is the giver of the next; D(giver_0) = Q_initial, D(taker_last) = Q_goal, the
-rest Q. The CSP is solved by the complete backtracking search of `planners.search`.
+rest Q. The CSP is solved by the complete backtracking search of `planners.search`. The values
+an intermediate robot may take can be narrowed to a subset of the domain (`q_any`), e.g. when
+Q_initial holds values no robot may hold alone.
 
 Two grippers on the same grasp of the same part would occupy the same pose, so values with
 equal labels are taken to collide without asking the callback (`same_grasp_collides`); every
@@ -68,18 +70,21 @@ def plan_regrasp(
     max_steps: int = 3,
     time_limit: float | None = None,
     same_grasp_collides: bool = True,
+    q_any: Collection[int] | None = None,
 ) -> RegraspPlan:
     """Algorithm 2 over the hand-off domain Q = range(len(labels)).
 
     `q_initial`: values whose grasp is one the former operation used; `q_goal`: values with
-    the grasp the latter operation requires. Tries 0, 1, ..., `max_steps` intermediate
-    hand-offs and returns the first chain found.
+    the grasp the latter operation requires; `q_any`: the values of the intermediate givers
+    and takers (default all of Q). Tries 0, 1, ..., `max_steps` intermediate hand-offs and
+    returns the first chain found.
     """
     start = time.monotonic()
     deadline = None if time_limit is None else start + time_limit
     n_q = len(labels)
     q_initial, q_goal = sorted(set(q_initial)), sorted(set(q_goal))
-    for q in (*q_initial, *q_goal):
+    everything = list(range(n_q)) if q_any is None else sorted(set(q_any))
+    for q in (*q_initial, *q_goal, *everything):
         if not 0 <= q < n_q:
             raise InputError(f"hand-off value {q} out of range 0..{n_q - 1}")
     memo: dict[tuple[int, int], bool] = {}
@@ -104,7 +109,6 @@ def plan_regrasp(
     if not q_initial or not q_goal:
         return done(RegraspOutcome.NO_SOLUTION)
     all_parts = frozenset(lab.part for lab in labels)
-    everything = list(range(n_q))
     for steps in range(max_steps + 1):
         variables, value_sets, links = [], [], []
         for i in range(steps + 1):

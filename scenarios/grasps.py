@@ -10,8 +10,11 @@ features at most 20 mm thick are grasped:
   180-degree-about-approach variants;
 - cylinders and capsules (pegs) of diameter <= 20 mm: end-on (approach along the axis into the
   peg, TCP `EDGE_INSET` inside the end, closing across the axis, `END_ROLLS` rolls) and from the
-  side (approach perpendicular to the axis from 4 directions, stations along the axis every
-  `spacing`, both variants).
+  side (approach perpendicular to the axis from `PEG_SIDE_DIRECTIONS` = 8 directions 45 degrees
+  apart, stations along the axis every `spacing`, both variants). The diagonal directions let a
+  robot reach a walled-in peg between the robots on its two sides: the inner-corner plate of a
+  grid cell whose two neighbour cells are built (grid-3x3 and grid-4x4, cell 2_2) has no
+  collision-free assignment with the four axis directions alone.
 
 A candidate is kept only if the gripper's palm clears every geom of the part and the finger
 region clears every geom but the grasped one (oriented bounding boxes), so the fingers never pass
@@ -23,7 +26,10 @@ limit of 1 N m, the weakest joint of the arm; in simulation the grip is a weld, 
 first is the wrist actuator saturating. A weight torque about the TCP can load joint 5 fully
 (a horizontal approach with the load beside the fingers), so 1.0 N m is the conservative bound.
 For comparison, friction alone (two fingers at ~10 N, mu ~0.8, 10 mm lever) holds ~0.2 N m, so a
-real YouBot would be weaker still; the limit is a parameter of `grasp_is_stable`.
+real YouBot would be weaker still. The limit is a parameter of `grasp_is_stable` and of the
+planners' domains (`planners.domains.DomainParams.torque_limit`, `--torque-limit` on the command
+line), so that experiments with heavier structures than one wrist can hold (grid-4x4's sheet of
+1.7 kg) can be run with the check relaxed, and labelled so.
 """
 
 from __future__ import annotations
@@ -40,6 +46,7 @@ EDGE_INSET = 0.015
 EDGE_MARGIN = 0.010
 DEFAULT_GRASP_SPACING = 0.03
 END_ROLLS = 4
+PEG_SIDE_DIRECTIONS = 8
 GRIPPER_TORQUE_LIMIT = 1.0
 
 # The gripper in the TCP frame, from models/youbot/youbot.xml (arm_link_5 origin at z = -0.0875):
@@ -104,8 +111,8 @@ def _peg_grasps(radius: float, half_length: float, spacing: float) -> list[np.nd
             closing = np.cos(angle) * e[0] + np.sin(angle) * e[1]
             out.append(_homogeneous(_frame(-end * e[2], closing), pos))
     for s in _stations(2 * half_length, spacing):
-        for k in range(4):
-            angle = np.pi / 2 * k
+        for k in range(PEG_SIDE_DIRECTIONS):
+            angle = 2 * np.pi * k / PEG_SIDE_DIRECTIONS
             approach = np.array([np.cos(angle), np.sin(angle), 0.0])
             for flip in (1.0, -1.0):
                 closing = flip * np.cross(e[2], approach)

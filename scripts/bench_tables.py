@@ -4,6 +4,11 @@ Each experiment is a list of `RunSpec`s run by `scripts.sweep.run_sweep` (resuma
 are kept in `<out_dir>/<name>-runs.jsonl`), then aggregated by pure functions into a plain-text
 table with the paper's figures beside ours, a CSV (one row per task x planner) and a JSON file
 (aggregates and every run). The run function is injectable; the real one is `plan_run`.
+
+Every experiment takes the gripper torque limit of the grasp stability check (`torque_limit`,
+default None: the YouBot's 1.0 N m). A relaxed limit is named in the titles, the CSV and the
+JSON, and its files get their own names (`table2-torque4.txt`, ...), so that a table made
+with the check relaxed is never mistaken for one made without.
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ import numpy as np
 from scenarios import files
 from scenarios.errors import InfeasibleError, InputError
 from scenarios.files import write_text_atomic
+from scenarios.grasps import GRIPPER_TORQUE_LIMIT
 from scripts.sweep import Progress, RunFn, RunSpec, run_sweep, sanitize
 
 TABLE1_TASKS = ("simple-chair", "chair")
@@ -89,18 +95,19 @@ def plan_run(spec: RunSpec) -> dict[str, Any]:
 
     Domains are loaded (or built and cached) before the timed call, so planning time is
     Algorithms 1 and 2 only, as in the paper. A run that ends at the time limit without a plan
-    is a result (solved False, timed_out True), not an error.
+    is a result (solved False, timed_out True), not an error; Algorithm 2 failing after
+    Algorithm 1 ran to the limit is an error (HandoffError), not a time-out.
     """
     from cell.collision import CollisionChecker
     from cell.world import World
     from planners.domains import DomainCache, DomainParams
-    from planners.grasp_planning import plan_task
+    from planners.grasp_planning import HandoffError, plan_task
 
     task = _load_task(spec.task)
     if spec.robots is not None:
         task = task.with_robots(spec.robots)
     checker = CollisionChecker(World(task))
-    params = DomainParams(base_samples=spec.base_samples)
+    params = DomainParams(base_samples=spec.base_samples, torque_limit=torque_of(spec))
     cache = DomainCache()
     t0 = time.perf_counter()
     cache.domains(task, checker, params)
@@ -117,6 +124,8 @@ def plan_run(spec: RunSpec) -> dict[str, Any]:
             params=params,
             cache=cache,
         )
+    except HandoffError:
+        raise
     except InfeasibleError as exc:
         elapsed = time.perf_counter() - t1
         if spec.time_limit is None or elapsed < spec.time_limit:
@@ -124,7 +133,30 @@ def plan_run(spec: RunSpec) -> dict[str, Any]:
         return timeout_result(elapsed, str(exc), domains_s=warm_s)
     summary = planning_summary(result)
     summary["domains_s"] = warm_s
+    summary["torque_limit_n_m"] = params.torque_limit
     return summary
+
+
+def torque_of(spec: RunSpec) -> float:
+    """The gripper torque limit (N m) a run's stability check uses."""
+    return GRIPPER_TORQUE_LIMIT if spec.torque_limit is None else float(spec.torque_limit)
+
+
+def torque_label(torque_limit: float | None) -> str:
+    """'' for the default limit, else a clear note that the stability check was relaxed."""
+    if torque_limit is None or torque_limit == GRIPPER_TORQUE_LIMIT:
+        return ""
+    return (
+        f"STABILITY CHECK CHANGED: gripper torque limit {torque_limit:g} N m "
+        f"(the YouBot's is {GRIPPER_TORQUE_LIMIT:g} N m)"
+    )
+
+
+def _stem(name: str, torque_limit: float | None) -> str:
+    """File stem of an experiment: the torque limit is named when it is not the default."""
+    if torque_limit is None or torque_limit == GRIPPER_TORQUE_LIMIT:
+        return name
+    return f"{name}-torque{torque_limit:g}"
 
 
 def _load_task(name: str):
@@ -154,6 +186,7 @@ def planning_summary(result) -> dict[str, Any]:
         "transfers_total": len(plan.links),
         "transfers_solved": len(plan.links) - int(plan.regrasps),
         "regrasp_times_s": [float(rp.elapsed_s) for rp in result.regrasp_plans],
+        "regrasp_wall_s": [float(t) for t in result.regrasp_wall_s],
         "collision_checks": int(result.collision_checks),
         "profile": [[float(t), int(r)] for t, r in gp.profile],
     }
@@ -204,6 +237,7 @@ def summarize(records: Iterable[Mapping[str, Any]], time_limit: float | None) ->
         lower = statistics.fmean(times + [float(time_limit)] * len(timeouts))
     per_regrasp = [t for r in solved for t in r.get("regrasp_times_s", [])]
     alg2_mean, alg2_sd = mean_sd(per_regrasp)
+    wall_mean, _ = mean_sd([t for r in solved for t in r.get("regrasp_wall_s") or []])
     hist = Counter(int(r["regrasps"]) for r in solved)
 
     def avg(field: str) -> float | None:
@@ -223,6 +257,7 @@ def summarize(records: Iterable[Mapping[str, Any]], time_limit: float | None) ->
         "algorithm2_per_regrasp_mean_s": alg2_mean,
         "algorithm2_per_regrasp_sd_s": alg2_sd,
         "algorithm2_regrasps": len(per_regrasp),
+        "algorithm2_wall_per_regrasp_mean_s": wall_mean,
         "handoffs_mean": avg("handoffs"),
         "first_solution_mean_s": avg("first_solution_s"),
         "best_solution_mean_s": avg("best_solution_s"),
@@ -450,11 +485,23 @@ def _check_runs(runs: int) -> None:
 # Table 1
 
 
-def table1_specs(runs: int, time_limit: float | None, patience: float | None) -> list[RunSpec]:
+def table1_specs(
+    runs: int,
+    time_limit: float | None,
+    patience: float | None,
+    torque_limit: float | None = None,
+) -> list[RunSpec]:
     """Both planners on both chairs, seeds 0..runs-1 (the seed shuffles the domains)."""
     _check_runs(runs)
     return [
-        RunSpec(task, planner, seed, time_limit, patience if planner == "anytime" else None)
+        RunSpec(
+            task,
+            planner,
+            seed,
+            time_limit,
+            patience if planner == "anytime" else None,
+            torque_limit=torque_limit,
+        )
         for task in TABLE1_TASKS
         for planner in PLANNERS
         for seed in range(runs)
@@ -480,7 +527,13 @@ TABLE1_COLUMNS = (
     "paper_planning_s",
     "paper_sd_s",
     "paper_timeouts",
+    "torque_limit_n_m",
 )
+
+
+def _torque_fields(spec: RunSpec) -> dict[str, Any]:
+    limit = torque_of(spec)
+    return {"torque_limit_n_m": limit, "stability_relaxed": limit > GRIPPER_TORQUE_LIMIT}
 
 
 def table1_rows(records: Mapping[str, Mapping], specs: Sequence[RunSpec], time_limit):
@@ -494,14 +547,18 @@ def table1_rows(records: Mapping[str, Mapping], specs: Sequence[RunSpec], time_l
     return rows
 
 
-def format_table1(rows: Sequence[Mapping[str, Any]], time_limit, patience) -> str:
+def format_table1(
+    rows: Sequence[Mapping[str, Any]], time_limit, patience, torque_limit: float | None = None
+) -> str:
     by = {(r["task"], r["planner"]): r for r in rows}
     tasks = list(dict.fromkeys(r["task"] for r in rows))
     runs = max((r["runs"] for r in rows), default=0)
+    relaxed = torque_label(torque_limit)
     head = [
         f"Table 1: planning time (s) over {runs} runs per task and planner "
         f"(time limit {_s(time_limit, 0)} s, patience {_s(patience, 0)} s); "
         f"paper: {PAPER_RUNS_TABLE1} runs, 30 min, 15 s",
+        *([relaxed] if relaxed else []),
         "",
     ]
     header = ["Task", "Naive CSP", "paper", "Our planner", "paper"]
@@ -602,10 +659,13 @@ def table1(
     *,
     run_one: RunFn = plan_run,
     progress: Progress | bool | None = None,
+    torque_limit: float | None = None,
 ) -> BenchOutput:
-    """Table 1: naive and anytime on Simple Chair and Chair; files table1.{txt,csv,json}."""
-    specs = table1_specs(runs, time_limit, patience)
-    out_dir, outcome = _sweep("table1", specs, run_one, out_dir, jobs, dask, progress)
+    """Table 1: naive and anytime on Simple Chair and Chair; files table1.{txt,csv,json}
+    (table1-torque<N>.* with a torque limit other than the default)."""
+    specs = table1_specs(runs, time_limit, patience, torque_limit)
+    stem = _stem("table1", torque_limit)
+    out_dir, outcome = _sweep(stem, specs, run_one, out_dir, jobs, dask, progress)
     rows = table1_rows(outcome.records, specs, time_limit)
     hist_max = max((int(k) for r in rows for k in r["regrasps_histogram"]), default=0)
     hist_cols = [f"regrasps_{k}" for k in range(hist_max + 1)]
@@ -622,15 +682,17 @@ def table1(
                 "paper_planning_s": paper.get("mean_s", paper.get("lower_bound_s")),
                 "paper_sd_s": paper.get("sd_s"),
                 "paper_timeouts": paper.get("timeouts"),
+                "torque_limit_n_m": torque_of(specs[0]),
             }
         )
     columns = list(TABLE1_COLUMNS[:9]) + hist_cols + list(TABLE1_COLUMNS[9:])
-    text = format_table1(rows, time_limit, patience)
+    text = format_table1(rows, time_limit, patience, torque_limit)
     summary = {
         "experiment": "table1",
         "runs": runs,
         "time_limit_s": time_limit,
         "patience_s": patience,
+        **_torque_fields(specs[0]),
         "rows": rows,
         "paper": [
             {"task": t, "planner": p, **{str(k): v for k, v in d.items()}}
@@ -639,9 +701,9 @@ def table1(
         "records": list(outcome.records.values()),
     }
     files = {
-        "txt": write_text_atomic(out_dir / "table1.txt", text),
-        "csv": write_text_atomic(out_dir / "table1.csv", csv_text(columns, csv_rows)),
-        "json": write_json_atomic(out_dir / "table1.json", summary),
+        "txt": write_text_atomic(out_dir / f"{stem}.txt", text),
+        "csv": write_text_atomic(out_dir / f"{stem}.csv", csv_text(columns, csv_rows)),
+        "json": write_json_atomic(out_dir / f"{stem}.json", summary),
     }
     return BenchOutput(text, summary, files)
 
@@ -657,11 +719,16 @@ def table2_tasks(stairs: Sequence[int], grids: Sequence[int]) -> list[str]:
     return [f"stairs-{n}" for n in stairs] + [f"grid-{n}x{n}" for n in grids]
 
 
-def table2_specs(tasks: Sequence[str], runs: int, time_limit: float | None) -> list[RunSpec]:
+def table2_specs(
+    tasks: Sequence[str],
+    runs: int,
+    time_limit: float | None,
+    torque_limit: float | None = None,
+) -> list[RunSpec]:
     """Both planners, seeds 0..runs-1; the anytime planner without patience (to the limit)."""
     _check_runs(runs)
     return [
-        RunSpec(task, planner, seed, time_limit, None)
+        RunSpec(task, planner, seed, time_limit, None, torque_limit=torque_limit)
         for task in tasks
         for planner in PLANNERS
         for seed in range(runs)
@@ -718,7 +785,13 @@ def _when(seconds: float) -> str:
     return f"{seconds:g} s"
 
 
-def format_table2(rows: Sequence[Mapping[str, Any]], time_limit, checkpoints, runs) -> str:
+def format_table2(
+    rows: Sequence[Mapping[str, Any]],
+    time_limit,
+    checkpoints,
+    runs,
+    torque_limit: float | None = None,
+) -> str:
     header = ["Task", "Naive CSP (s)", "paper", "initial plan (s)"]
     header += [f"transfers at {_when(cp)}" for cp in checkpoints]
     header += ["all solved", "paper transfers"]
@@ -754,8 +827,36 @@ def format_table2(rows: Sequence[Mapping[str, Any]], time_limit, checkpoints, ru
         f"Table 2: scaling to long sequences, {runs} runs per planner and task, time limit "
         f"{_s(time_limit, 0)} s, anytime without patience (paper: 10 runs, 1 h)"
     )
-    note = textwrap.fill(PAPER_TABLE2_NOTE, width=100)
-    return "\n".join([title, "", format_rows(header, body), "", note]) + "\n"
+    relaxed = torque_label(torque_limit)
+    parts = [title, *([relaxed] if relaxed else []), "", format_rows(header, body), ""]
+    parts += [format_rows(*_table2_outcomes(rows)), ""]
+    parts += [textwrap.fill(PAPER_TABLE2_NOTE, width=100)]
+    errors = sorted({m for r in rows for p in PLANNERS for m in r[p]["error_messages"]})
+    if errors:
+        parts += ["", "Errors:"] + [f"  {m}" for m in errors]
+    return "\n".join(parts) + "\n"
+
+
+def _table2_outcomes(rows: Sequence[Mapping[str, Any]]):
+    """Header and rows of the second Table 2 block: how every anytime run ended."""
+    header = ["Task", "anytime runs", "plans", "errors", "regrasps at the end"]
+    header += ["Alg. 2 s/regrasp", "with hand-off domains"]
+    body = []
+    for row in rows:
+        agg = row["anytime"]
+        alg2 = agg["algorithm2_per_regrasp_mean_s"]
+        body.append(
+            [
+                row["task"],
+                str(agg["runs"]),
+                str(agg["solved"]),
+                str(agg["errors"]),
+                histogram_cell(agg["regrasps_histogram"], agg["runs"]),
+                "-" if alg2 is None else f"{alg2:.3f} n={agg['algorithm2_regrasps']}",
+                _s(agg.get("algorithm2_wall_per_regrasp_mean_s"), 2),
+            ]
+        )
+    return header, body
 
 
 def table2(
@@ -770,14 +871,17 @@ def table2(
     *,
     run_one: RunFn = plan_run,
     progress: Progress | bool | None = None,
+    torque_limit: float | None = None,
 ) -> BenchOutput:
-    """Table 2: stairs-N and grid-NxN, both planners; files table2.{txt,csv,json}."""
+    """Table 2: stairs-N and grid-NxN, both planners; files table2.{txt,csv,json}
+    (table2-torque<N>.* with a torque limit other than the default)."""
     if any(cp < 0 for cp in checkpoints):
         raise InputError(f"checkpoints must be >= 0 s, not {list(checkpoints)}")
     checkpoints = sorted(float(cp) for cp in checkpoints)
     tasks = table2_tasks(stairs, grids)
-    specs = table2_specs(tasks, runs, time_limit)
-    out_dir, outcome = _sweep("table2", specs, run_one, out_dir, jobs, dask, progress)
+    specs = table2_specs(tasks, runs, time_limit, torque_limit)
+    stem = _stem("table2", torque_limit)
+    out_dir, outcome = _sweep(stem, specs, run_one, out_dir, jobs, dask, progress)
     rec = outcome.records
     rows = []
     for task in tasks:
@@ -788,21 +892,24 @@ def table2(
             rec[s.key] for s in specs if s.task == task and s.planner == "anytime" and s.key in rec
         ]
         rows.append(summarize_table2(task, naive, anytime, time_limit, checkpoints))
-    text = format_table2(rows, time_limit, checkpoints, runs)
+    text = format_table2(rows, time_limit, checkpoints, runs, torque_limit)
     csv_rows, columns = _table2_csv(rows, checkpoints)
+    for line in csv_rows:
+        line["torque_limit_n_m"] = torque_of(specs[0])
     summary = {
         "experiment": "table2",
         "runs": runs,
         "time_limit_s": time_limit,
         "checkpoints_s": checkpoints,
+        **_torque_fields(specs[0]),
         "rows": rows,
         "paper_note": PAPER_TABLE2_NOTE,
         "records": list(rec.values()),
     }
     files = {
-        "txt": write_text_atomic(out_dir / "table2.txt", text),
-        "csv": write_text_atomic(out_dir / "table2.csv", csv_text(columns, csv_rows)),
-        "json": write_json_atomic(out_dir / "table2.json", summary),
+        "txt": write_text_atomic(out_dir / f"{stem}.txt", text),
+        "csv": write_text_atomic(out_dir / f"{stem}.csv", csv_text(columns, csv_rows)),
+        "json": write_json_atomic(out_dir / f"{stem}.json", summary),
     }
     return BenchOutput(text, summary, files)
 
@@ -823,6 +930,8 @@ def _table2_csv(rows, checkpoints):
     ]
     columns += [f"transfers_at_{_num_key(cp)}s" for cp in checkpoints]
     columns += ["all_transfers_runs", "all_transfers_mean_s", "regrasps_mean", "paper"]
+    columns += ["algorithm2_per_regrasp_mean_s", "algorithm2_wall_per_regrasp_mean_s"]
+    columns += ["torque_limit_n_m"]
     out = []
     for row in rows:
         for planner in PLANNERS:
@@ -867,13 +976,19 @@ def profile(
     points: int = 400,
     run_one: RunFn = plan_run,
     progress: Progress | bool | None = None,
+    torque_limit: float | None = None,
 ) -> BenchOutput:
-    """The anytime planner's averaged time profile; files profile-<task>.{json,png}."""
+    """The anytime planner's averaged time profile; files profile-<task>.{json,png}
+    (profile-<task>-torque<N>.* with a torque limit other than the default)."""
     from scripts.profile_plot import plot_profile
 
     _check_runs(runs)
-    specs = [RunSpec(task, "anytime", seed, time_limit, patience) for seed in range(runs)]
-    out_dir, outcome = _sweep(f"profile-{task}", specs, run_one, out_dir, jobs, dask, progress)
+    specs = [
+        RunSpec(task, "anytime", seed, time_limit, patience, torque_limit=torque_limit)
+        for seed in range(runs)
+    ]
+    stem = _stem(f"profile-{task}", torque_limit)
+    out_dir, outcome = _sweep(stem, specs, run_one, out_dir, jobs, dask, progress)
     results = [r["result"] for r in outcome.records.values() if r.get("ok")]
     curve = profile_curve(task, results, final_regrasps=final_regrasps, points=points)
     errors = sum(not r.get("ok") for r in outcome.records.values())
@@ -884,11 +999,14 @@ def profile(
         f"{curve.algorithm1_s:.2f} s (green), Algorithm 2 {curve.algorithm2_s:.3f} s (orange); "
         f"regrasps {curve.mean_regrasps[0]:.2f} -> {curve.mean_regrasps[-1]:.2f}\n"
     )
-    stem = f"profile-{task}"
+    relaxed = torque_label(torque_limit)
+    if relaxed:
+        text += relaxed + "\n"
     summary = {
         "experiment": "profile",
         "time_limit_s": time_limit,
         "patience_s": patience,
+        **_torque_fields(specs[0]),
         "curve": curve.to_json(),
         "records": list(outcome.records.values()),
     }

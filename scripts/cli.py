@@ -83,11 +83,23 @@ def _task_with_team(args: argparse.Namespace):
     return task
 
 
+def _domain_params(args: argparse.Namespace):
+    """DomainParams of --base-samples and --torque-limit (default the YouBot's 1.0 N m)."""
+    from planners.domains import DomainParams
+
+    params = DomainParams(base_samples=args.base_samples)
+    if args.torque_limit is not None:
+        params = DomainParams(base_samples=args.base_samples, torque_limit=args.torque_limit)
+        if params.stability_relaxed:
+            _say(args, f"stability check relaxed: gripper torque limit {params.torque_limit:g} N m")
+    return params
+
+
 def plan_from_args(args: argparse.Namespace):
     """Domains, grasp plan and hand-offs for the command-line options; returns (task, result)."""
     from cell.collision import CollisionChecker
     from cell.world import World
-    from planners.domains import DomainCache, DomainParams
+    from planners.domains import DomainCache
     from planners.grasp_planning import plan_task
 
     task = _task_with_team(args)
@@ -101,7 +113,7 @@ def plan_from_args(args: argparse.Namespace):
         seed=args.seed,
         time_limit=args.time_limit,
         patience=args.patience,
-        params=DomainParams(base_samples=args.base_samples),
+        params=_domain_params(args),
         cache=cache,
         progress=_progress(args.quiet),
         local_search=args.local_search,
@@ -168,7 +180,7 @@ def _finish_run(args, task, report: dict, execution, video_path) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from planners.domains import DomainCache, DomainParams
+    from planners.domains import DomainCache
     from planners.execution import CellSession, run_task
     from scripts.report import planning_report
 
@@ -186,7 +198,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             patience=args.patience,
             session=session,
             cache=DomainCache(Path(args.cache_dir) if args.cache_dir else None),
-            params=DomainParams(base_samples=args.base_samples),
+            params=_domain_params(args),
             local_search=args.local_search,
             video=video,
             progress=None if args.quiet else lambda m: _say(args, m),
@@ -289,6 +301,7 @@ def _add_planning_options(p: argparse.ArgumentParser) -> None:
         metavar="N",
         help="base placements sampled per grasp when building domains (default 24)",
     )
+    _add_torque_limit(p)
     p.add_argument(
         "--local-search",
         choices=("min-conflicts", "backtracking"),
@@ -299,6 +312,17 @@ def _add_planning_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cache-dir", default=None, help="domain cache folder")
     p.add_argument("--report", default=None, metavar="R.json")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
+def _add_torque_limit(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--torque-limit",
+        type=_positive_float,
+        default=None,
+        metavar="N_M",
+        help="gripper torque limit (N m) of the grasp stability check (default 1.0, the YouBot "
+        "wrist's effort limit); larger values relax the check, and reports say so",
+    )
 
 
 def _number_list(kind):
@@ -323,6 +347,8 @@ def _limit(value: float | None) -> float | None:
 def cmd_bench(args: argparse.Namespace) -> int:
 
     which = args.experiment
+    if args.torque_limit is not None and which not in ("table1", "table2", "profile"):
+        raise InputError("--torque-limit applies to bench table1, table2 and profile")
     if which == "collisions":
         from scripts.bench_collisions import bench_collisions
 
@@ -362,7 +388,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     from scripts import bench_tables
 
-    common = dict(jobs=args.jobs, out_dir=args.out_dir, dask=args.dask, progress=not args.quiet)
+    common = dict(
+        jobs=args.jobs,
+        out_dir=args.out_dir,
+        dask=args.dask,
+        progress=not args.quiet,
+        torque_limit=args.torque_limit,
+    )
     if which == "table1":
         out = bench_tables.table1(
             runs=args.runs or 50,
@@ -420,6 +452,7 @@ def _add_bench_parser(sub) -> None:
     p.add_argument("--robots", type=_positive_int, default=None, help="collisions: robots")
     p.add_argument("--n", type=_positive_int, default=20000, help="collisions/motion: samples")
     p.add_argument("--seed", type=_seed, default=0)
+    _add_torque_limit(p)
     p.add_argument("--quiet", action="store_true")
     p.set_defaults(func=cmd_bench)
 

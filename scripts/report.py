@@ -57,4 +57,18 @@ def planning_report(task: Task, result: PlanningResult, *, robots: int, total_s:
     report["stop"] = gp.stop.value
     report["imposed_links"] = sorted(int(i) for i in gp.imposed)
     report["regrasp_times_s"] = [rp.elapsed_s for rp in result.regrasp_plans]
+    report["regrasp_wall_s"] = list(result.regrasp_wall_s)
+    report["handoff_sites"] = handoff_sites(task, result.plan)
+    report["torque_limit_n_m"] = result.params.torque_limit
+    report["stability_relaxed"] = result.params.stability_relaxed
     return report
+
+
+def handoff_sites(task: Task, plan: Plan) -> list[str]:
+    """Per regrasp: 'operation' when it was handed off at the former operation's site (its team
+    holding), else 'carry' (the giver brought it to a hand-off frame)."""
+    return [
+        "operation" if link.world_T_handoff == task.sequence[link.former].world_T_goal else "carry"
+        for link in plan.links
+        if not link.transfer
+    ]

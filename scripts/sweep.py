@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from scenarios.errors import CellError, InputError
+from scenarios.grasps import GRIPPER_TORQUE_LIMIT
 
 RunFn = Callable[[Any], Mapping[str, Any]]
 Progress = Callable[[Mapping[str, Any], int, int], None]
@@ -44,13 +45,30 @@ class RunSpec:
     patience: float | None = None
     base_samples: int = 24
     robots: int | None = None
+    torque_limit: float | None = None
+
+    def __post_init__(self):
+        """A torque limit equal to the default is stored as None (one key per experiment)."""
+        if self.torque_limit is None:
+            return
+        limit = self.torque_limit
+        if isinstance(limit, bool) or not isinstance(limit, (int, float)):
+            raise InputError(f"torque limit must be a number of N m, not {limit!r}")
+        if not math.isfinite(limit) or limit <= 0:
+            raise InputError(f"torque limit must be a finite number of N m > 0, not {limit!r}")
+        value = None if limit == GRIPPER_TORQUE_LIMIT else float(limit)
+        object.__setattr__(self, "torque_limit", value)
 
     @property
     def key(self) -> str:
-        """Stable identity of the run in a results file (every field, fixed order)."""
+        """Stable identity of the run in a results file (every field, fixed order). The
+        torque limit is named only when it is not the default (None, the YouBot's 1.0 N m),
+        so results files written before it existed keep their keys."""
+        torque = "" if self.torque_limit is None else f"|torque={_num(self.torque_limit)}"
         return (
             f"{self.task}|{self.planner}|seed={self.seed}|limit={_num(self.time_limit)}"
             f"|patience={_num(self.patience)}|base={self.base_samples}|robots={_num(self.robots)}"
+            f"{torque}"
         )
 
     def to_json(self) -> dict[str, Any]:

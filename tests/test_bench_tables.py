@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from scenarios.errors import InputError
+from scenarios.errors import InfeasibleError, InputError
 from scripts.bench_tables import (
     average_profile,
     profile_curve,
@@ -207,6 +207,43 @@ def test_table2_checkpoints_and_no_solution(tmp_path):
     assert "27 of 27 transfers at 24.3 s" in text
 
 
+def test_table2_with_another_torque_limit_says_so_everywhere(tmp_path):
+    """A relaxed stability check gets its own files, keys and a label in every output; the
+    default table beside it is left alone, and run errors are listed under the table."""
+    kwargs = dict(stairs=(2,), grids=(2,), runs=2, time_limit=LIMIT, jobs=2, out_dir=tmp_path)
+    default = table2(checkpoints=(10.0,), run_one=fake_run, **kwargs)
+    relaxed = table2(checkpoints=(10.0,), run_one=fake_run, torque_limit=4.0, **kwargs)
+    assert default.files["txt"].name == "table2.txt"
+    assert {p.name for p in relaxed.files.values()} == {
+        "table2-torque4.txt",
+        "table2-torque4.csv",
+        "table2-torque4.json",
+    }
+    label = "STABILITY CHECK CHANGED: gripper torque limit 4 N m (the YouBot's is 1 N m)"
+    assert label in relaxed.text and "STABILITY" not in default.text
+    assert default.files["txt"].read_text() == default.text
+    assert (relaxed.summary["torque_limit_n_m"], relaxed.summary["stability_relaxed"]) == (
+        4.0,
+        True,
+    )
+    assert (default.summary["torque_limit_n_m"], default.summary["stability_relaxed"]) == (
+        1.0,
+        False,
+    )
+    keys = [r["key"] for r in relaxed.summary["records"]]
+    assert len(keys) == 8 and all(k.endswith("|torque=4") for k in keys)
+    assert not any("torque" in r["key"] for r in default.summary["records"])
+    with open(relaxed.files["csv"], newline="") as f:
+        assert {row["torque_limit_n_m"] for row in csv.DictReader(f)} == {"4.0"}
+    assert "Errors:" in relaxed.text and "RuntimeError: no domain" in relaxed.text
+    outcome = next(
+        line
+        for line in relaxed.text.splitlines()
+        if line.startswith("stairs-2  ") and "(of 2)" in line
+    )
+    assert "0: 1, 1: 1 (of 2)" in outcome and "0.050 n=1" in outcome
+
+
 def test_table_inputs_are_checked(tmp_path):
     with pytest.raises(InputError):
         table1(runs=0, out_dir=tmp_path, run_one=fake_run)
@@ -223,3 +260,38 @@ def test_plan_run_honours_a_team_size(tmp_path, monkeypatch):
     monkeypatch.setenv("ASSEMBLY_CELL_CACHE", str(tmp_path))
     result = plan_run(RunSpec("stairs-1", "naive", 0, 30.0, None, robots=5))
     assert result["solved"] and result["regrasps"] == 0
+    assert result["torque_limit_n_m"] == 1.0
+
+
+def test_plan_run_uses_the_torque_limit_of_its_spec(tmp_path, monkeypatch):
+    from scripts.bench_tables import plan_run
+    from scripts.sweep import RunSpec
+
+    monkeypatch.setenv("ASSEMBLY_CELL_CACHE", str(tmp_path))
+    result = plan_run(RunSpec("stairs-1", "naive", 0, 30.0, None, torque_limit=2.0))
+    assert result["solved"] and result["torque_limit_n_m"] == 2.0
+    with pytest.raises(InfeasibleError, match="too heavy"):
+        plan_run(RunSpec("stairs-1", "naive", 0, 30.0, None, torque_limit=1e-4))
+
+
+def test_a_failed_regrasp_after_the_time_limit_is_an_error_not_a_timeout(tmp_path, monkeypatch):
+    """Without patience Algorithm 1 always reaches the time limit; Algorithm 2 failing after
+    it must not be counted as 'no plan in time'."""
+    import planners.grasp_planning as grasp_planning
+    from scripts.bench_tables import plan_run
+    from scripts.sweep import RunSpec
+
+    def fail(*args, **kwargs):
+        raise grasp_planning.HandoffError("no hand-off chain")
+
+    monkeypatch.setenv("ASSEMBLY_CELL_CACHE", str(tmp_path))
+    monkeypatch.setattr(grasp_planning, "plan_task", fail)
+    with pytest.raises(grasp_planning.HandoffError):
+        plan_run(RunSpec("stairs-1", "anytime", 0, 0.0, None))
+
+    def starve(*args, **kwargs):
+        raise InfeasibleError("anytime planner found no grasp plan (time_limit)")
+
+    monkeypatch.setattr(grasp_planning, "plan_task", starve)
+    result = plan_run(RunSpec("stairs-1", "anytime", 0, 0.0, None))
+    assert (result["solved"], result["timed_out"]) == (False, True)

@@ -70,7 +70,32 @@ def test_plan_writes_the_plan_and_a_report(tmp_path, capsys):
     assert rep["transfers_total"] == 3
     assert rep["transfers_solved"] + rep["regrasps"] == 3
     assert all(n > 0 for n in rep["domain_sizes"].values())
-    assert "regrasps" in capsys.readouterr().err
+    assert (rep["torque_limit_n_m"], rep["stability_relaxed"]) == (1.0, False)
+    assert len(rep["handoff_sites"]) == rep["regrasps"] == len(rep["regrasp_wall_s"])
+    err = capsys.readouterr().err
+    assert "regrasps" in err and "stability" not in err
+
+
+def test_a_torque_limit_relaxes_the_check_and_the_report_says_so(tmp_path, capsys):
+    out, report = tmp_path / "plan.json", tmp_path / "report.json"
+    argv = ["plan", "stairs-1", "--out", str(out), "--report", str(report), "--patience", "0"]
+    assert main([*argv, "--torque-limit", "2.5"]) == 0
+    rep = json.loads(report.read_text())
+    assert (rep["torque_limit_n_m"], rep["stability_relaxed"]) == (2.5, True)
+    assert "stability check relaxed: gripper torque limit 2.5 N m" in capsys.readouterr().err
+
+
+def test_an_assembly_too_heavy_for_the_limit_fails_naming_the_option(tmp_path, capsys):
+    out = tmp_path / "plan.json"
+    assert main(["plan", "stairs-1", "--out", str(out), "--torque-limit", "0.0001"]) == 1
+    err = capsys.readouterr().err
+    assert "too heavy" in err and "--torque-limit" in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_the_torque_limit_is_refused_where_it_does_not_apply(capsys):
+    assert main(["bench", "planners", "--torque-limit", "2"]) == 2
+    assert "applies to bench table1, table2 and profile" in capsys.readouterr().err
 
 
 def test_quiet_silences_progress(tmp_path, capsys):
@@ -106,6 +131,9 @@ def test_bad_input_exits_2_with_a_message_and_writes_nothing(tmp_path, capsys, a
         ["plan", "stairs-1", "--time-limit", "-1", "--out", "x.json"],
         ["plan", "stairs-1", "--seed", "abc", "--out", "x.json"],
         ["plan", "stairs-1", "--planner", "greedy", "--out", "x.json"],
+        ["plan", "stairs-1", "--torque-limit", "0", "--out", "x.json"],
+        ["plan", "stairs-1", "--torque-limit", "heavy", "--out", "x.json"],
+        ["bench", "table2", "--torque-limit", "-1"],
         ["plan", "stairs-1"],
         ["frobnicate"],
     ],

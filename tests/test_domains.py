@@ -11,16 +11,22 @@ from cell.collision import CollisionChecker
 from cell.kinematics import HARDWARE_LOWER, HARDWARE_UPPER, world_T_tcp_batch
 from cell.world import World, set_part_pose, set_robot_configuration
 from planners.domains import (
+    DEFAULT_PARAMS,
     DomainCache,
     DomainParams,
+    DomainStats,
     build_domains,
+    cache_key,
+    least_torque_limit,
     operation_part_poses,
     shuffled,
     task_variables,
+    value_torques,
 )
 from planners.grasp_planning import build_problem
 from scenarios.builtin import builtin_task
-from scenarios.errors import InfeasibleError
+from scenarios.errors import InfeasibleError, InputError
+from scenarios.grasps import GRIPPER_TORQUE_LIMIT
 from scenarios.poses import Pose
 
 TASKS = ("simple-chair", "chair", "stairs-3", "grid-2x2")
@@ -159,3 +165,76 @@ def test_an_unreachable_operation_is_explained():
         build_problem(task, domains, checker)
     message = str(err.value)
     assert op.name in message and "base samples" in message and "out of reach" in message
+
+
+@pytest.mark.parametrize("bad", [0, -1.0, float("nan"), float("inf"), "2", True, None])
+def test_the_torque_limit_is_checked(bad):
+    with pytest.raises(InputError, match="torque limit"):
+        DomainParams(torque_limit=bad)
+
+
+def test_the_torque_limit_is_a_domain_parameter_in_the_cache_key():
+    assert DEFAULT_PARAMS.torque_limit == GRIPPER_TORQUE_LIMIT == 1.0
+    assert not DEFAULT_PARAMS.stability_relaxed
+    assert DomainParams(torque_limit=2).torque_limit == 2.0
+    assert DomainParams(torque_limit=2).stability_relaxed
+    assert not DomainParams(torque_limit=0.5).stability_relaxed
+    task = builtin_task("stairs-1")
+    keys = {cache_key(task, DomainParams(torque_limit=t)) for t in (1.0, 0.5, 2.0)}
+    assert len(keys) == 3
+    assert cache_key(task, DomainParams(torque_limit=1)) == cache_key(task, DEFAULT_PARAMS)
+
+
+def test_a_lower_torque_limit_keeps_exactly_the_values_still_stable(tmp_path):
+    """Each grasp samples from its own generator, so lowering the limit only removes the
+    values of the grasps that become unstable; the least limit empties no domain, and just
+    below it the variable that sets it is empty."""
+    task = builtin_task("stairs-1")
+    checker = CollisionChecker(World(task))
+    cache = DomainCache(tmp_path)
+    params = DomainParams(base_samples=4)
+    high = cache.domains(task, checker, params)
+    limit, worst = least_torque_limit(task, high)
+    # A 28 g plate whose nearest grasp is about 55 mm from its centre of mass: 0.015 N m.
+    assert 0.005 < limit < 0.05
+    low = cache.domains(task, checker, dataclasses.replace(params, torque_limit=limit))
+    assert (cache.builds, len(list(tmp_path.glob("*.npz")))) == (2, 2)
+    removed = 0
+    for v, d in high.items():
+        keep = value_torques(task, v, d) <= limit
+        assert low[v].labels == tuple(lab for lab, k in zip(d.labels, keep, strict=True) if k)
+        np.testing.assert_array_equal(low[v].configs, d.configs[keep])
+        assert len(low[v]) > 0
+        removed += int((~keep).sum())
+    assert removed > 0
+    below = build_domains(task, checker, dataclasses.replace(params, torque_limit=limit * 0.999))
+    assert len(below[worst]) == 0
+
+
+def test_a_too_heavy_assembly_is_named_with_the_option():
+    task = builtin_task("stairs-1")
+    checker = CollisionChecker(World(task))
+    domains = build_domains(task, checker, DomainParams(base_samples=3, torque_limit=1e-4))
+    assert all(len(d) == 0 and d.stats.too_heavy for d in domains.values())
+    with pytest.raises(InfeasibleError) as err:
+        build_problem(task, domains, checker)
+    message = str(err.value)
+    assert "grasp_landing" in message and "0.028 kg" in message and "too heavy" in message
+    assert "0.0001 N m" in message and "--torque-limit" in message
+
+
+def test_the_explanation_says_what_removed_the_values():
+    heavy = DomainStats(
+        grasps=10,
+        unstable_grasps=9,
+        base_samples=24,
+        assembly_collision=24,
+        mass_kg=1.008,
+        least_unstable_torque=1.2345,
+    )
+    message = heavy.explain("x")
+    assert "1.01 kg" in message and "9 of 10 grasps" in message and "1.23 N m" in message
+    assert "24 assembly collision" in message and "--torque-limit" in message
+    light = DomainStats(grasps=10, unstable_grasps=2, base_samples=192, unreachable=192)
+    assert not light.too_heavy and "--torque-limit" not in light.explain("x")
+    assert "192 out of reach" in light.explain("x")

@@ -9,10 +9,18 @@ import pytest
 
 from cell.collision import CollisionChecker
 from cell.world import World
+from planners.anytime import anytime
 from planners.csp import Variable
-from planners.domains import DomainCache
-from planners.grasp_planning import plan_task, verify_plan
-from planners.plan import Holding, load_plan, save_plan
+from planners.domains import DEFAULT_PARAMS, DomainCache, label_torque, shuffled
+from planners.grasp_planning import (
+    HandoffError,
+    build_problem,
+    holdings,
+    plan_handoff,
+    plan_task,
+    verify_plan,
+)
+from planners.plan import Holding, LinkState, Plan, load_plan, save_plan, task_digest
 from scenarios.builtin import builtin_task
 from scenarios.errors import InputError, PlanFileError
 
@@ -174,3 +182,90 @@ def test_naive_finds_the_zero_regrasp_plan_of_simple_chair(cache):
     result = plan_task(task, checker, planner="naive", seed=0, time_limit=120.0, cache=cache)
     assert result.plan.regrasps == 0 and result.plan.handoffs == 0
     assert verify_plan(result.plan, task, checker) == []
+
+
+@pytest.fixture(scope="module")
+def stairs9(cache):
+    """Issue 4's case: Algorithm 1's first plan on stairs-9 (seed 0) regrasps the partial
+    staircase stairs8 (17 plates) between step8 and step9; Algorithm 2 for that link only."""
+    task = builtin_task("stairs-9")
+    checker = CollisionChecker(World(task))
+    domains = shuffled(cache.domains(task, checker), 0)
+    problem = build_problem(task, domains, checker)
+    first = anytime(problem, patience=0.0, seed=0)
+    csp, assignment = problem.csp, first.require()
+    values = holdings(csp, domains, assignment)
+    lid = next(i for i, lk in enumerate(csp.links) if lk.target.assembly == "stairs8")
+    assert lid not in first.transfers
+    former = csp.links[lid].sources[0][0].op
+    team = tuple(h for v, h in values.items() if v.op == former)
+    rp, steps, frame = plan_handoff(task, checker, csp, assignment, lid, team, cache=cache)
+    link = LinkState(former, csp.links[lid].target.op, "stairs8", False, False, steps, frame)
+    plan = Plan(task.name, task_digest(task), "anytime", 0, values, (link,))
+    return task, checker, plan, rp, (csp, assignment, lid, team)
+
+
+def test_a_long_partial_staircase_is_handed_off_where_it_was_built(stairs9):
+    """No grasp that built stairs8 (0.48 kg, 1.7 m) can hold it alone: its weight torque
+    about each is beyond 1 N m, so no giver can carry it to a hand-off frame. The hand-off
+    happens at the operation site: the giver is the operation's robot at its own
+    configuration, and the first taker clears the whole team."""
+    task, checker, plan, rp, _ = stairs9
+    (link,) = plan.links
+    former = task.sequence[link.former]
+    team = [h for v, h in plan.values.items() if v.op == link.former]
+    limit = DEFAULT_PARAMS.torque_limit
+    carry = [label_torque(task, "stairs8", h.label, former.world_T_goal) for h in team]
+    assert len(team) == 3 and min(carry) > limit
+    assert rp.solved and len(link.handoffs) == rp.intermediate_steps + 1
+    assert link.world_T_handoff == former.world_T_goal
+    chain = link.handoffs
+    assert any(np.array_equal(chain[0].giver.config, h.config) for h in team)
+    assert chain[0].giver.label in {h.label for h in team}
+    assert chain[-1].taker.label == plan.values[Variable(link.latter, "stairs8")].label
+    assert not any(checker.robots_collide(h.config, chain[0].taker.config) for h in team)
+    for step in chain:
+        assert not checker.robots_collide(step.giver.config, step.taker.config)
+        assert label_torque(task, "stairs8", step.taker.label, link.world_T_handoff) <= limit
+    for before, after in zip(chain, chain[1:], strict=False):
+        assert before.taker.label == after.giver.label
+        np.testing.assert_array_equal(before.taker.config, after.giver.config)
+    assert verify_plan(plan, task, checker) == []
+
+
+def test_verification_checks_the_first_taker_against_the_operations_team(stairs9):
+    task, checker, plan, _, _ = stairs9
+    (link,) = plan.links
+    giver = link.handoffs[0].giver
+    mate = next(
+        h
+        for v, h in plan.values.items()
+        if v.op == link.former and not np.array_equal(h.config, giver.config)
+    )
+    first = dataclasses.replace(link.handoffs[0], taker=Holding(mate.label, mate.config))
+    moved = dataclasses.replace(link, handoffs=(first, *link.handoffs[1:]))
+    problems = verify_plan(dataclasses.replace(plan, links=(moved,)), task, checker)
+    assert any("at the operation site: the taker collides" in p for p in problems)
+
+
+class _Crowded:
+    """The real checker for domains, but every two robots collide."""
+
+    def __init__(self, checker):
+        self.configuration_collisions = checker.configuration_collisions
+
+    def robots_collide(self, qa, qb) -> bool:
+        return True
+
+
+def test_a_regrasp_without_a_chain_says_why_at_every_site(stairs9, tmp_path):
+    task, checker, _, _, (csp, assignment, lid, team) = stairs9
+    with pytest.raises(HandoffError) as err:
+        plan_handoff(
+            task, _Crowded(checker), csp, assignment, lid, team, cache=DomainCache(tmp_path)
+        )
+    message = str(err.value)
+    assert "regrasps 'stairs8' (0.48 kg)" in message
+    assert "no grasp of 'step8' can carry it away alone" in message and "> 1 N m" in message
+    assert "the former operation's site: 3 givers/" in message
+    assert "--torque-limit N_M relaxes the stability check (now 1 N m)" in message

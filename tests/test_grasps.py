@@ -62,11 +62,14 @@ def test_thin_box_on_any_axis():
 
 
 def test_peg_grasp_count_by_hand():
-    """16 mm peg 50 mm long: 2 ends x 8 rolls end-on + 2 stations x 4 sides x 2 variants."""
+    """16 mm peg 50 mm long: 2 ends x 8 rolls end-on + 2 stations x 8 sides x 2 variants."""
     grasps = generate_grasps(single(Geom("cylinder", (0.008, 0.025))), 0.03)
-    assert len(grasps) == 32
+    assert len(grasps) == 48
     end_on = [g for g in grasps if abs(g.part_T_tcp.rotation[2, 2]) > 0.99]
     assert len(end_on) == 16
+    side = [g.part_T_tcp.rotation[:, 2] for g in grasps if abs(g.part_T_tcp.rotation[2, 2]) < 1e-9]
+    headings = {round(math.degrees(math.atan2(a[1], a[0]))) % 360 for a in side}
+    assert headings == set(range(0, 360, 45)), "side approaches every 45 degrees"
     for g in end_on:
         assert abs(g.part_T_tcp.pos[2]) == pytest.approx(0.025 - EDGE_INSET)
         assert abs(g.part_T_tcp.rotation[2, 1]) < 1e-12, "closing across the axis"

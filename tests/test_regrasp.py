@@ -13,6 +13,7 @@ from planners.regrasp import (
     regrasp_endpoints,
 )
 from planners.search import backtrack
+from scenarios.errors import InputError
 
 # Hand-off domain: two configurations for each of grasps 0..3 of part "a".
 LABELS = [Label("a", g) for g in range(4) for _ in range(2)]
@@ -96,8 +97,6 @@ def test_time_limit():
 
 
 def test_out_of_range_value_rejected():
-    from scenarios.errors import InputError
-
     with pytest.raises(InputError, match="out of range"):
         plan_regrasp([0], [99], LABELS, lambda a, b: False)
 
@@ -111,3 +110,22 @@ def test_endpoints_of_an_unsatisfied_link():
     initial, goal = regrasp_endpoints(csp, a, 0)
     assert initial == {csp.domains[0][a[0]]}
     assert goal == csp.domains[2][a[2]]
+
+
+def test_intermediate_values_can_be_narrowed():
+    """With grasp 2 the only way between grasps 0 and 3, leaving its values out of `q_any`
+    leaves no chain; a first giver outside `q_any` may still start one."""
+
+    def collides(a, b):
+        ga, gb = _grasp(a), _grasp(b)
+        return {ga, gb} == {0, 3} or 1 in (ga, gb)
+
+    without_2 = [q for q in range(len(LABELS)) if _grasp(q) != 2]
+    plan = plan_regrasp([0, 1], [6, 7], LABELS, collides, q_any=without_2)
+    assert plan.outcome is RegraspOutcome.NO_SOLUTION
+    only_2 = [4, 5]
+    plan = plan_regrasp([0, 1], [6, 7], LABELS, collides, q_any=only_2)
+    _check_chain(plan, [0, 1], [6, 7], collides)
+    assert plan.handoffs[0].taker in only_2 and plan.handoffs[0].giver not in only_2
+    with pytest.raises(InputError, match="out of range"):
+        plan_regrasp([0], [7], LABELS, collides, q_any=[99])

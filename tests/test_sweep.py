@@ -59,6 +59,20 @@ def test_key_is_stable_and_round_trips():
         RunSpec.from_json({**spec.to_json(), "colour": 1})
 
 
+def test_a_torque_limit_is_named_in_the_key_only_when_it_is_not_the_default():
+    spec = RunSpec("chair", "naive", 3, 1800.0, None)
+    assert RunSpec("chair", "naive", 3, 1800.0, None, torque_limit=1.0) == spec
+    assert RunSpec("chair", "naive", 3, 1800.0, None, torque_limit=1).key == spec.key
+    relaxed = RunSpec("chair", "naive", 3, 1800.0, None, torque_limit=4)
+    assert relaxed.torque_limit == 4.0
+    assert relaxed.key == "chair|naive|seed=3|limit=1800|patience=none|base=24|robots=none|torque=4"
+    assert RunSpec.from_json(json.loads(json.dumps(relaxed.to_json()))) == relaxed
+    assert RunSpec("chair", "naive", 3, None, None, torque_limit=2.5).key.endswith("|torque=2.5")
+    for bad in (0, -1.0, float("nan"), float("inf"), "4", True):
+        with pytest.raises(InputError, match="torque limit"):
+            RunSpec("chair", "naive", 3, None, None, torque_limit=bad)
+
+
 def test_duplicate_keys_and_bad_jobs_are_input_errors(tmp_path, markers):
     run = functools.partial(counting_run, marker_dir=str(markers))
     with pytest.raises(InputError, match="duplicate"):
