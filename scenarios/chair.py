@@ -3,32 +3,43 @@
 Geometry (goal frame at the seat centre, x forward, y left, z up; panels 12 mm foam board, each
 with a 16 mm x 50 mm grasping peg on its outer face, see models/parts/):
 
-- seat 240 x 240 mm, horizontal at SEAT_HEIGHT = 0.10 m, peg up 60 mm behind its front edge;
+- seat 240 x 240 mm, horizontal, peg up 60 mm behind its front edge;
 - left/right sides 280 x 240 mm, vertical, flanking the seat with 1 mm gaps, raised SIDE_RISE =
-  0.08 m above it (0.06 to 0.30 m above the floor), pegs pointing outward (+-y) at 0.18 m;
-- back 240 x 200 mm, vertical, behind the seat from its underside up, peg pointing back (-x) at
-  0.19 m;
-- fasteners: angle brackets 120 mm long (models/parts/fastener.xml): the web's face pressed onto
-  a side's outer face (1 mm gap), the 60 mm foot sticking out below it with two pegs up, 90 mm
-  apart; fastener1 right front, fastener2 right back, fastener3 left front, fastener4 left back,
-  all 0.03 m below the seat centre (feet 0.064 m above the floor, so the brackets' 120 mm fit
-  side by side along a 280 mm side).
+  0.08 m above it, pegs pointing outward (+-y) at their centres;
+- back 240 x 200 mm, vertical, behind the seat from its underside up, peg pointing back (-x);
+- fasteners: angle brackets 120 mm long (models/parts/fastener.xml), 1 mm off the faces they
+  touch, two pegs on the foot: fastener1 in the inner corner of the right side and the back
+  (foot flat on the side, web on the back) and fastener2 below it in the same corner, just
+  above the seat, both with their pegs pointing left into the frame;
+  fastener3 upright, flat on the back's rear face by its left end, pegs pointing back;
+  fastener4 in the inner corner of the seat and the left side (foot on the seat, web on the
+  side), pegs up.
 
-Why these heights (the floor pickup is top-down on a peg, the only grasp that clears the floor,
-and a part's grasp is rigid, so that grasp must still be usable at the operation): the seat's peg
-is then top-down at 0.14 m TCP height, within the top-down reach (about 0.28 m from the joint-1
-axis at 0.14 m, nothing above about 0.20 m) while the chassis stays clear of the seat; the brackets'
-pegs are top-down at 0.11 m; the sides' and back's pegs turn horizontal at 0.18 to 0.19 m. The
-brackets' robots reach from above, so they do not line up beside the robot holding the side by
-its peg (two horizontal approaches from the same side need bases 0.36 m apart). Two grippers
-fit on one bracket (either peg, the foot's free edge, the web's rim and ends): hand-offs work.
+Operations (a part is picked from the floor from above by a peg, the only grasp that clears the
+floor, and a grasp is rigid, so a part keeps that grasp into its first operation):
 
-Operations:
+1. side_back: right_side + back + fastener1 -> right_frame, upright, the seat centre at
+   SEAT_HEIGHT = 0.10 m: the right side and the back held by their pegs from outside, fastener1
+   reached through the open left face;
+2. add_seat: right_frame + seat + fastener2 -> seat_frame, upright: the seat from above at its
+   front, fastener2 through the open left face, right_frame still on its right or back peg;
+3. add_left: seat_frame + left_side + fastener3 (+ fastener4) -> chair, with the frame tipped
+   LAST_ROLL_DEG = 30 degrees onto its right side, its lowest point LAST_CLEARANCE = 0.06 m up:
+   the open left face turns up to the left side coming down onto it (its peg approached 30
+   degrees from above), fastener3 comes from behind, fastener4 from above over the low right
+   side.
 
-1. side_back: right_side + back + fastener1 -> right_frame   (robots right, behind, front-right)
-2. add_seat: right_frame + seat + fastener2 -> seat_frame   (seat from its front)
-3. add_left: seat_frame + left_side + fastener3 (+ fastener4) -> chair   (4 robots in "chair",
-   the two left brackets side by side below the left side's peg)
+Why add_left is the paper's "highly constrained CSP" (Table 1: Algorithm 1 mostly ends with one
+regrasp, before the four-robot operation, and the naive planner often times out): with four
+robots no grasp the seat frame can arrive with is usable there. The right side's peg points 30
+degrees below horizontal at the frame's low side, 0.15 m up, where the arm cannot reach up into
+it; the inner brackets' pegs point at the arriving left side, which boxes them in; the back's
+peg is reached from behind, where fastener3's robot stands; the seat's peg is reached over the
+low right side, where fastener4's robot reaches into the frame. So the chair needs a regrasp
+(the seat or the seat frame handed over, to end up held by the right side's or the seat's front
+edge), and the naive planner, which must first exhaust every plan without one, runs out of
+time. Without fastener4 (simple-chair) the seat's robot can carry the frame on: a plan without
+regrasps exists.
 
 "chair": 8 parts, 11 operations, team 5; "simple-chair" drops fastener4: 7 parts, 10
 operations, the last with 3 robots, team 4. Parts lie on their faces, pegs up, 1.2 m apart,
@@ -41,9 +52,10 @@ import math
 
 import numpy as np
 
+from scenarios.geometry import part_lowest_z
 from scenarios.layout import around, floor_slots
 from scenarios.parts_library import load_part_kind
-from scenarios.poses import Pose, rpy_to_quat
+from scenarios.poses import Pose, mat_to_quat, rpy_to_quat
 from scenarios.task import Operation, Task
 
 SEAT_HEIGHT = 0.10
@@ -52,20 +64,46 @@ GAP = 0.001
 CELL = (8.0, 8.0)
 SITES = {"side_back": (-1.2, 1.0), "add_seat": (1.2, 1.0), "add_left": (0.0, -1.2)}
 HANDOFF = Pose((0.0, 0.0, 0.30))
+LAST_ROLL_DEG = 30.0
+LAST_CLEARANCE = 0.06
+
+FASTENER1_Z = 0.14
+FASTENER2_AT = (-0.06, 0.045)
+FASTENER3_AT = (0.08, 0.07)
+FASTENER4_X = -0.02
 
 _RIGHT = rpy_to_quat(math.pi / 2, 0.0, 0.0)
 _LEFT = rpy_to_quat(-math.pi / 2, 0.0, 0.0)
-_TURNED = rpy_to_quat(0.0, 0.0, math.pi)
 _BACK = Pose.from_matrix(
     np.array([[0.0, 0.0, -1.0, 0.0], [-1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0, 0, 0, 1]])
 ).quat
+_X, _Y, _Z = np.eye(3)
 
-FASTENER_SITES = {
-    "fastener1": ("right", 0.07, -0.03),
-    "fastener2": ("right", -0.07, -0.03),
-    "fastener3": ("left", 0.07, -0.03),
-    "fastener4": ("left", -0.07, -0.03),
-}
+
+def _bracket(x_axis, z_axis, pos) -> Pose:
+    """A fastener pose from its foot's long axis and its pegs' axis (the web on its +y edge)."""
+    y_axis = np.cross(z_axis, x_axis)
+    return Pose(pos, mat_to_quat(np.column_stack([x_axis, y_axis, z_axis])))
+
+
+def _fasteners(seat, back, fastener) -> dict[str, Pose]:
+    """goal_T_fastener of the four brackets (module docstring), from the parts' dimensions."""
+    foot_t = float(fastener.geoms[0].size[2])
+    web = fastener.geoms[1]
+    web_face = float(web.part_T_geom.pos[1] + web.size[1])
+    inner = float(seat.geoms[0].size[0]) + GAP
+    back_front = -inner
+    back_rear = back_front - 2 * float(back.geoms[0].size[2])
+    seat_top = float(seat.geoms[0].size[2])
+    on_inner = inner - GAP - foot_t
+    return {
+        "fastener1": _bracket(-_Z, _Y, (back_front + GAP + web_face, -on_inner, FASTENER1_Z)),
+        "fastener2": _bracket(_X, _Y, (FASTENER2_AT[0], -on_inner, FASTENER2_AT[1])),
+        "fastener3": _bracket(_Z, -_X, (back_rear - GAP - foot_t, *FASTENER3_AT)),
+        "fastener4": _bracket(
+            _X, _Z, (FASTENER4_X, inner - GAP - web_face, seat_top + GAP + foot_t)
+        ),
+    }
 
 
 def chair_task(fasteners: int = 4) -> Task:
@@ -80,25 +118,18 @@ def chair_task(fasteners: int = 4) -> Task:
     back_t = float(back.geoms[0].size[2])
     back_x = -(seat_half + GAP + back_t)
     back_z = float(back.geoms[0].size[1]) - float(seat.geoms[0].size[2])
-    web = fastener.geoms[1]
-    fastener_y = side_y + t_side + GAP + float(web.part_T_geom.pos[1] + web.size[1])
 
     names = ["right_side", "back", "fastener1", "seat", "fastener2", "left_side", "fastener3"]
     if fasteners == 4:
         names.append("fastener4")
+    brackets = _fasteners(seat, back, fastener)
     goal = {
         "seat": Pose((0.0, 0.0, 0.0)),
         "right_side": Pose((0.0, -side_y, SIDE_RISE), _RIGHT),
         "left_side": Pose((0.0, side_y, SIDE_RISE), _LEFT),
         "back": Pose((back_x, 0.0, back_z), _BACK),
+        **{name: brackets[name] for name in names if name.startswith("fastener")},
     }
-    for name in names:
-        if name.startswith("fastener"):
-            which, x, z = FASTENER_SITES[name]
-            sign = 1.0 if which == "left" else -1.0
-            goal[name] = Pose(
-                (x, sign * fastener_y, z), _TURNED if which == "left" else (1, 0, 0, 0)
-            )
 
     keepout = [around(x, y, 1.0, 1.0) for x, y in SITES.values()]
     keepout.append(around(*HANDOFF.pos[:2], 0.7, 0.7))
@@ -109,9 +140,13 @@ def chair_task(fasteners: int = 4) -> Task:
         for name, (x, y) in zip(names, slots, strict=True)
     )
 
-    def site(op: str) -> Pose:
+    tilt = rpy_to_quat(math.radians(LAST_ROLL_DEG), 0.0, 0.0)
+    turned = Pose((0.0, 0.0, 0.0), tilt)
+    lowest = min(part_lowest_z(p, turned @ goal[p.name]) for p in parts)
+
+    def site(op: str, z: float = SEAT_HEIGHT, quat=(1.0, 0.0, 0.0, 0.0)) -> Pose:
         x, y = SITES[op]
-        return Pose((x, y, SEAT_HEIGHT))
+        return Pose((x, y, z), quat)
 
     last = ("seat_frame", "left_side", "fastener3") + (("fastener4",) if fasteners == 4 else ())
     operations = (
@@ -119,7 +154,7 @@ def chair_task(fasteners: int = 4) -> Task:
             "side_back", ("right_side", "back", "fastener1"), "right_frame", site("side_back")
         ),
         Operation("add_seat", ("right_frame", "seat", "fastener2"), "seat_frame", site("add_seat")),
-        Operation("add_left", last, "chair", site("add_left")),
+        Operation("add_left", last, "chair", site("add_left", LAST_CLEARANCE - lowest, tilt)),
     )
     return Task(
         name="chair" if fasteners == 4 else "simple-chair",

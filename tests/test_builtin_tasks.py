@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from cell.kinematics import base_placements
 from scenarios.builtin import builtin_names, builtin_task
 from scenarios.errors import InputError
 from scenarios.geometry import geoms_overlap, part_lowest_z, rests_stably
@@ -120,11 +121,8 @@ def test_goal_parts_do_not_interpenetrate(tasks, name):
 
 
 def reachable(world_T_tcp) -> bool:
-    """youbot.md workspace: side grasps at 0.13 to 0.42 m, from above up to 0.25 m."""
-    approach_z = world_T_tcp.rotation[2, 2]
-    height = world_T_tcp.pos[2]
-    side = abs(approach_z) < 0.3 and 0.13 <= height <= 0.42
-    return side or (approach_z < -0.9 and height <= 0.25)
+    """Some base placement lets the arm reach this TCP pose (the analytic IK, no collisions)."""
+    return len(base_placements(world_T_tcp, 4, np.random.default_rng(0))) > 0
 
 
 @pytest.mark.parametrize("name", SMALL)
@@ -165,11 +163,6 @@ def test_operations_share_one_pose_along_growing_structures(tasks, name):
     assert len({op.world_T_goal for op in t.operations}) == 1
 
 
-def top_down_reachable(world_T_tcp) -> bool:
-    """The top-down reach of the exact chain with hardware limits ends near 0.20 m TCP height."""
-    return world_T_tcp.rotation[2, 2] < -0.99 and world_T_tcp.pos[2] <= 0.18
-
-
 @pytest.mark.parametrize("name", ["simple-chair", "chair"])
 def test_chair_parts_keep_their_floor_grasp_at_their_operation(tasks, name):
     """A part picked from the floor from above can be carried into its first operation without
@@ -187,10 +180,7 @@ def test_chair_parts_keep_their_floor_grasp_at_their_operation(tasks, name):
             for g in t.grasps(part.name)
             if (part.world_T_initial @ g.part_T_tcp).rotation[2, 2] < -0.99
             and part.name in op.inputs
-            and (
-                reachable(w := t.world_T_part(op, part.name) @ g.part_T_tcp)
-                and (w.rotation[2, 2] > -0.9 or top_down_reachable(w))
-            )
+            and reachable(t.world_T_part(op, part.name) @ g.part_T_tcp)
             and not grasp_blocked(t, op, part.name, g)
         ]
         assert kept, part.name
