@@ -345,8 +345,9 @@ def _limit(value: float | None) -> float | None:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-
     which = args.experiment
+    if args.out_dir and Path(args.out_dir).exists() and not Path(args.out_dir).is_dir():
+        raise InputError(f"--out-dir {args.out_dir}: exists and is not a folder")
     if args.torque_limit is not None and which not in ("table1", "table2", "profile"):
         raise InputError("--torque-limit applies to bench table1, table2 and profile")
     if which == "collisions":

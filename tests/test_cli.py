@@ -165,3 +165,11 @@ def test_execute_refuses_a_plan_for_another_task(tmp_path, capsys):
     assert main(["plan", "stairs-1", "--out", str(plan), "--quiet", "--patience", "0"]) == 0
     assert main(["execute", str(plan), "--task", "stairs-2", "--quiet"]) == 2
     assert "not for 'stairs-2'" in capsys.readouterr().err
+
+
+def test_bench_out_dir_that_is_a_file_is_bad_input(tmp_path, capsys):
+    taken = tmp_path / "results"
+    taken.write_text("keep me")
+    assert main(["bench", "profile", "--task", "chair", "--out-dir", str(taken)]) == 2
+    assert "not a folder" in capsys.readouterr().err
+    assert taken.read_text() == "keep me"
