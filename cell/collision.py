@@ -489,7 +489,9 @@ class MotionScene:
         for name, tcp_T_part in held.items():
             if not isinstance(tcp_T_part, Pose):
                 raise InputError(f"held pose of {name!r} must be a Pose (tcp_T_part)")
-            self._held.append((world.part(name), gripper_T_tcp @ tcp_T_part))
+            gripper_T_part = gripper_T_tcp @ tcp_T_part
+            adr = world.part(name).qpos_adr
+            self._held.append((adr, np.array(gripper_T_part.pos), np.array(gripper_T_part.quat)))
         n = m.ngeom
         self._contype = np.zeros(n, np.int32)
         self._conaffinity = np.zeros(n, np.int32)
@@ -501,9 +503,10 @@ class MotionScene:
             if p.name in self._world_T_parts:
                 self._contype[p.geom_ids] = 2
         held_geoms = np.zeros(n, bool)
-        for p, _ in self._held:
-            held_geoms[p.geom_ids] = True
-            self._contype[p.geom_ids], self._conaffinity[p.geom_ids] = 4, 2
+        for name in held:
+            ids = world.part(name).geom_ids
+            held_geoms[ids] = True
+            self._contype[ids], self._conaffinity[ids] = 4, 2
         finger = np.zeros(n, bool)
         finger[mover.finger_geom_ids] = True
         base = np.zeros(n, bool)
@@ -515,6 +518,9 @@ class MotionScene:
         ignored = np.outer(finger, held_geoms) | np.outer(base, plane)
         self._ignored = _readonly(ignored | ignored.T)
         self._mover_adr = mover.qpos_adr[:CONFIG_DIM]
+        self._moving_ids = np.flatnonzero((self._conaffinity & 1) | held_geoms)
+        self._standing_ids = np.flatnonzero((self._contype == 2) & ~plane)
+        self._standing: tuple[np.ndarray, np.ndarray] | None = None
 
     def _apply(self) -> None:
         """Make the shared scene world this scene's (bits, standing robots, resting parts)."""
@@ -542,15 +548,15 @@ class MotionScene:
             self._apply()
         w = self._world
         m, d = w.model, w.data
-        d.qpos[self._mover_adr] = check_configuration(q)
+        d.qpos[self._mover_adr] = _fast_configuration(q)
         mujoco.mj_kinematics(m, d)
         if self._held:
             gripper = w.robots[0].arm_link_5
-            world_T_gripper = Pose(d.xpos[gripper], d.xquat[gripper])
-            for p, gripper_T_part in self._held:
-                world_T_part = world_T_gripper @ gripper_T_part
-                d.qpos[p.qpos_adr : p.qpos_adr + 3] = world_T_part.pos
-                d.qpos[p.qpos_adr + 3 : p.qpos_adr + 7] = world_T_part.quat
+            xpos, xquat, qpos = d.xpos[gripper], d.xquat[gripper], d.qpos
+            for adr, pos, quat in self._held:
+                mujoco.mju_mulPose(
+                    qpos[adr : adr + 3], qpos[adr + 3 : adr + 7], xpos, xquat, pos, quat
+                )
             mujoco.mj_kinematics(m, d)
         mujoco.mj_collision(m, d)
         pairs = d.contact.geom[: d.ncon]
@@ -560,6 +566,37 @@ class MotionScene:
         """Whether the mover at q (its held parts following the gripper) touches anything."""
         self._checker.counts["motion"] += 1
         return len(self._contacts(q)) > 0
+
+    def planar_reach(self, q) -> float | None:
+        """The radius about q's base axis, seen from above, that holds the mover and its held
+        parts (bounding spheres), or None when q collides (counts as a check).
+
+        Moving the base in the plane with the arm as at q keeps the mover's contacts with
+        itself, its held parts and the floor plane as they are at q, so with a free q the
+        standing things are all that `planar_clear` has to keep away."""
+        if self.collides(q):
+            return None
+        d, m = self._world.data, self._world.model
+        if self._standing is None:
+            ids = self._standing_ids
+            self._standing = (d.geom_xpos[ids, :2].copy(), m.geom_rbound[ids].copy())
+        ids = self._moving_ids
+        off = d.geom_xpos[ids, :2] - np.asarray(q[:2], dtype=float)
+        return float(np.max(np.hypot(off[:, 0], off[:, 1]) + m.geom_rbound[ids]))
+
+    def planar_clear(self, q, reach: float, margin: float = 0.0) -> bool:
+        """Whether the circle of radius `reach` about q's base clears every standing robot's
+        and resting part's geom (bounding circles seen from above) by more than `margin`: then
+        q, with the arm of the `planar_reach` that gave `reach`, touches nothing (sufficient,
+        not necessary; no MuJoCo query)."""
+        if self._standing is None:
+            return False
+        xy, radius = self._standing
+        if len(radius) == 0:
+            return True
+        dx, dy = xy[:, 0] - q[0], xy[:, 1] - q[1]
+        limit = radius + (reach + margin)
+        return bool(np.all(dx * dx + dy * dy > limit * limit))
 
     def explain(self, q) -> tuple[tuple[str, str], ...]:
         """The counted contacts at q as geom-name pairs."""

@@ -42,14 +42,15 @@ FrameCallback = Callable[[World], None]
 
 @dataclass(frozen=True)
 class ExecutionParams:
-    """Timing and tolerances of physics execution."""
+    """Timing and tolerances of physics execution (`frame_every` physics steps between
+    video frames: 13 is about 30 frames per simulated second at the model's 2.5 ms)."""
 
     grip_s: float = 0.25
     fasten_position_m: float = 0.005
     fasten_angle_deg: float = 3.0
     drop_m: float = 0.05
     check_every: int = 10
-    frame_every: int = 17
+    frame_every: int = 13
     max_sim_s: float = 3600.0
     feedforward: bool = True
     sleep: bool = True
@@ -138,7 +139,9 @@ class _Runner:
         self.arm_dofs = [np.asarray(r.dof_adr[3:CONFIG_DIM], dtype=int) for r in world.robots]
         self.mass = m.body_mass[self.part_body].copy()
         self.weight = -m.opt.gravity * self.mass[:, None]
-        self.payload: list[tuple[int, np.ndarray, float]] = []
+        self.payload: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] = []
+        self._payload_dofs: list[int] = []
+        self.gripper = [r.arm_link_5 for r in world.robots]
         self._jacp = np.zeros((3, m.nv))
         self.d.qfrc_applied[:] = 0.0
         self.leads = _leads(m, world.robots[0]) if params.feedforward else [(0.0, slice(None))]
@@ -217,34 +220,34 @@ class _Runner:
         for group in weld_groups(self.names, welds):
             robots = sorted({i for n in group for i in holders.get(n, ())})
             members = np.array(sorted(index[n] for n in group), dtype=int)
+            mass = self.mass[members]
             for i in robots:
-                payload.append((i, members, 1.0 / len(robots)))
+                share = self.weight[members].sum(axis=0) / len(robots)
+                payload.append((i, self.part_body[members], mass / mass.sum(), share))
         self.payload = payload
+        self._payload_dofs = sorted({i for i, *_ in payload})
 
     def _compensate_payload(self) -> None:
         """Joint torques holding each carried group's weight: one Jacobian per holder, at the
         group's centre of mass (a point Jacobian is affine in the point, so the sum over the
         members' centres equals the total weight at their centre of mass)."""
-        d, m = self.d, self.m
-        for i, _, _ in self.payload:
+        d, m, jacp = self.d, self.m, self._jacp
+        for i in self._payload_dofs:
             d.qfrc_applied[self.arm_dofs[i]] = 0.0
-        for i, members, share in self.payload:
+        for i, bodies, fractions, share in self.payload:
             dofs = self.arm_dofs[i]
-            body = self.w.robots[i].arm_link_5
-            mass = self.mass[members]
-            com = mass @ d.xipos[self.part_body[members]] / mass.sum()
-            mujoco.mj_jac(m, d, self._jacp, None, com, body)
-            weight = self.weight[members].sum(axis=0)
-            d.qfrc_applied[dofs] += share * (self._jacp[:, dofs].T @ weight)
+            mujoco.mj_jac(m, d, jacp, None, fractions @ d.xipos[bodies], self.gripper[i])
+            d.qfrc_applied[dofs] += share @ jacp[:, dofs]
 
     def _contacts(self) -> None:
         d = self.d
         if d.ncon == 0:
             return
         geoms = d.contact.geom[: d.ncon]
-        ra, rb = self.robot_of_geom[geoms[:, 0]], self.robot_of_geom[geoms[:, 1]]
-        hit = (ra >= 0) & (rb >= 0) & (ra != rb)
-        if np.any(hit):
+        robots = self.robot_of_geom[geoms]
+        ra, rb = robots[:, 0], robots[:, 1]
+        hit = (ra != rb) & (ra >= 0) & (rb >= 0)
+        if hit.any():
             self.contact_steps += 1
             by = self.contact_steps_by_step
             by[self.current] = by.get(self.current, 0) + 1

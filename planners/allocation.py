@@ -44,11 +44,16 @@ class Member:
 
 @dataclass(frozen=True)
 class Assemble:
-    """Assembly operation `op`: every member brings its input; `keeper` keeps the output."""
+    """Assembly operation `op`: every member brings its input; `keeper` keeps the output.
+
+    With `team_holds` the output is handed off where it was built (Algorithm 2 chose the
+    operation's site: the keeper alone may not carry it), and every member keeps holding until
+    the first taker has it."""
 
     op: int
     members: tuple[Member, ...]
     keeper: int
+    team_holds: bool = False
 
 
 @dataclass(frozen=True)
@@ -133,6 +138,8 @@ def allocate(task: Task, plan: Plan, parking: np.ndarray | None = None) -> Alloc
     events: list[Event] = []
     for k, op in enumerate(task.sequence):
         lid, link = links.get(k, (None, None))
+        team: list[int] = []
+        team_holds = False
         if op.initial:
             v = Variable(k, op.output)
             h = plan.values[v]
@@ -163,11 +170,19 @@ def allocate(task: Task, plan: Plan, parking: np.ndarray | None = None) -> Alloc
                 members.append(Member(v, robot, h))
                 robot_of[v] = robot
             keeper = _keeper(task, plan, k, members, link)
-            events.append(Assemble(k, tuple(members), keeper))
-            for m in members:
-                if m.robot != keeper:
-                    pool.give_back(m.robot)
             kept = next(m for m in members if m.robot == keeper)
+            team_holds = (
+                link is not None
+                and not link.transfer
+                and bool(link.handoffs)
+                and link.world_T_handoff == op.world_T_goal
+                and np.array_equal(link.handoffs[0].giver.config, kept.holding.config)
+            )
+            events.append(Assemble(k, tuple(members), keeper, team_holds))
+            team = [m.robot for m in members if m.robot != keeper]
+            if not team_holds:
+                for robot in team:
+                    pool.give_back(robot)
             holder[op.output] = (keeper, kept.holding)
         if link is not None and not link.transfer:
             if not link.handoffs:
@@ -181,6 +196,9 @@ def allocate(task: Task, plan: Plan, parking: np.ndarray | None = None) -> Alloc
                     )
                 taker = pool.take(step.taker.config, f"hand-off {s} of {op.output!r}")
                 events.append(Pass(lid, s, op.output, giver, taker, step.giver, step.taker))
+                if s == 0 and team_holds:
+                    for robot in team:
+                        pool.give_back(robot)
                 pool.give_back(giver)
                 holder[op.output] = (taker, step.taker)
     return Allocation(tuple(events), robot_of, pool.max_busy, robots)
@@ -189,16 +207,22 @@ def allocate(task: Task, plan: Plan, parking: np.ndarray | None = None) -> Alloc
 def busy_profile(allocation: Allocation) -> list[int]:
     """Robots busy (holding something) after every event, for checks and tests."""
     holding: set[int] = set()
+    waiting: set[int] = set()
     out = []
     for e in allocation.events:
         if isinstance(e, Pick):
             holding.add(e.robot)
         elif isinstance(e, Assemble):
-            holding.difference_update(m.robot for m in e.members)
-            holding.add(e.keeper)
+            team = {m.robot for m in e.members} - {e.keeper}
+            if e.team_holds:
+                waiting = team
+            else:
+                holding.difference_update(team)
         else:
             holding.add(e.taker)
             out.append(len(holding))
+            holding.difference_update(waiting)
+            waiting = set()
             holding.discard(e.giver)
         out.append(len(holding))
     return out

@@ -5,9 +5,10 @@ every grasp of every part of the assembly, several base placements per grasp thr
 analytic IK, kept only if stable (the assembly's weight torque about the grasp within the
 gripper torque limit, a domain parameter), within the cell, free of self-collision, of the floor
 and of the operation's whole output assembly at the operation pose (the grasped part's contact
-with the fingers excepted). Domains are deterministic for the parameters, cached on disk keyed
-by the task's content and those parameters, and shuffled per run by the run's seed, as in the
-paper's experiments.
+with the fingers excepted). A hand-off domain also leaves out the values that stand on a part
+still lying on the floor (every part outside the assembly, at its initial pose). Domains are
+deterministic for the parameters, cached on disk keyed by the task's content and those
+parameters, and shuffled per run by the run's seed, as in the paper's experiments.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import os
 import sys
 import time
 from collections.abc import Iterable, Mapping
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Protocol
 
@@ -39,7 +40,7 @@ from scenarios.poses import Pose, axis_angle_quat
 from scenarios.task import Task
 from scenarios.taskfile import dumps_task
 
-DOMAIN_FORMAT = 3
+DOMAIN_FORMAT = 4
 """Bumped whenever the sampling or the filters change, so stale cache entries are ignored."""
 
 
@@ -47,9 +48,10 @@ class DomainChecker(Protocol):
     """The collision query a domain needs (cell.collision answers it with MuJoCo)."""
 
     def configuration_collisions(
-        self, q: np.ndarray, world_T_parts: Mapping[str, Pose], grasped: str
+        self, q: np.ndarray, world_T_parts: Mapping[str, Pose], grasped: str | None
     ) -> dict[str, bool]:
-        """{"environment", "self", "assembly"} answers for q from one collision pass."""
+        """{"environment", "self", "assembly"} answers for q from one collision pass (every
+        part of `world_T_parts` counts for "assembly" unless it is `grasped`, on the fingers)."""
         ...
 
 
@@ -91,6 +93,7 @@ class DomainStats:
     self_collision: int = 0
     floor_collision: int = 0
     assembly_collision: int = 0
+    lying_part_collision: int = 0
     kept: int = 0
     mass_kg: float = 0.0
     torque_limit: float = GRIPPER_TORQUE_LIMIT
@@ -107,6 +110,8 @@ class DomainStats:
             f"outside the cell, {self.self_collision} self-collision, {self.floor_collision} "
             f"floor collision, {self.assembly_collision} assembly collision"
         )
+        if self.lying_part_collision:
+            removed += f", {self.lying_part_collision} on a part lying on the floor"
         if self.too_heavy:
             others = self.grasps - self.unstable_grasps
             rest = (
@@ -331,10 +336,62 @@ def handoff_domain(
     params: DomainParams = DEFAULT_PARAMS,
 ) -> Domain:
     """Configurations holding `assembly` with its goal frame at `world_T_goal` (Q of
-    Algorithm 2)."""
+    Algorithm 2), without those that stand on a part still lying on the floor: every part
+    outside the assembly is taken to lie at its initial pose (a robot standing on one would
+    push it away in physics)."""
     key = ("handoff", assembly, world_T_goal.pos.tolist(), world_T_goal.quat.tolist())
     poses = handoff_part_poses(task, assembly, world_T_goal)
-    return holding_configurations(task, assembly, poses, checker, params, key)
+    domain = holding_configurations(task, assembly, poses, checker, params, key)
+    keep = clear_of_lying_parts(task, assembly, domain.configs, checker)
+    stats = replace(
+        domain.stats,
+        lying_part_collision=int(np.count_nonzero(~keep)),
+        kept=int(np.count_nonzero(keep)),
+    )
+    labels = tuple(lab for lab, k in zip(domain.labels, keep, strict=True) if k)
+    return Domain(domain.configs[keep], labels, stats)
+
+
+def clear_of_lying_parts(
+    task: Task, assembly: str, configs: np.ndarray, checker: DomainChecker
+) -> np.ndarray:
+    """Which configurations touch no part outside `assembly` at its initial pose. Bounding
+    circles seen from above (the checker's robot `bounds` when it has them) skip the far parts;
+    one MuJoCo pass answers for the near ones."""
+    inside = set(task.assembly_parts(assembly))
+    lying = [p for p in task.parts if p.name not in inside]
+    keep = np.ones(len(configs), bool)
+    if not lying or len(configs) == 0:
+        return keep
+    near = near_parts(configs, lying, getattr(checker, "bounds", None))
+    for i in np.flatnonzero(near.any(axis=1)):
+        poses = {p.name: p.world_T_initial for p, n in zip(lying, near[i], strict=True) if n}
+        keep[i] = not checker.configuration_collisions(configs[i], poses, None)["assembly"]
+    return keep
+
+
+def near_parts(configs: np.ndarray, parts, bounds) -> np.ndarray:
+    """(configs x parts) whether a robot's bounding spheres may reach a part's bounding sphere
+    at its initial pose, seen from above (heights left out, which only errs towards near);
+    all True without bounds."""
+    if bounds is None or not parts:
+        return np.ones((len(configs), len(parts)), bool)
+    sph = np.asarray(bounds.spheres, dtype=float)
+    c, s = np.cos(configs[:, 2])[:, None], np.sin(configs[:, 2])[:, None]
+    x = configs[:, :1] + c * sph[None, :, 0] - s * sph[None, :, 1]
+    y = configs[:, 1:2] + s * sph[None, :, 0] + c * sph[None, :, 1]
+    centres = np.array([p.world_T_initial.pos[:2] for p in parts])
+    radii = np.array(
+        [
+            max(float(np.linalg.norm(g.part_T_geom.pos) + np.linalg.norm(g.size)) for g in p.geoms)
+            for p in parts
+        ]
+    )
+    dist = np.hypot(
+        x[:, :, None] - centres[None, None, :, 0], y[:, :, None] - centres[None, None, :, 1]
+    )
+    gap = dist - sph[None, :, 3, None] - radii[None, None, :]
+    return (gap <= 0.0).any(axis=1)
 
 
 def shuffled(domains: Mapping[Variable, Domain], seed: int) -> dict[Variable, Domain]:

@@ -1,12 +1,13 @@
 """The execution pipeline: plan -> allocation -> schedule (motions) -> physics -> result.
 
 `execute_plan` runs a grasp plan in MuJoCo physics and judges it (DESIGN section 4);
-`run_task` plans the grasps first and, when a move has no path, drops the configuration it
-ends at from its domain and plans the grasps again (the paper's section 7 remedy), a few times
-at most, through `ExcludingDomainCache`, a `DomainCache` that filters the domains it hands out.
-The same cache leaves out hand-off values that stand on a part still lying on the floor, and
-`run_task` plans with a `HandoffGapChecker`, so that a hand-off's giver and taker keep room
-between them that physics can hold.
+`plan_and_schedule` plans the grasps and every motion and, when a move has no path, drops the
+configuration it ends at from its domain and plans the grasps again (the paper's section 7
+remedy), a few times at most, through `ExcludingDomainCache`, a `DomainCache` that filters the
+domains it hands out; its final plan is one that `execute_plan` schedules the same way.
+`run_task` is plan_and_schedule, then physics. The hand-off rules physics needs (no hand-off
+value on a part lying on the floor, room between giver and taker) live in the domains and in
+Algorithm 2 (planners.domains, planners.grasp_planning), so every caller gets them.
 """
 
 from __future__ import annotations
@@ -26,11 +27,10 @@ from cell.success import judge, pose_errors
 from cell.world import World
 from planners.allocation import Allocation, allocate
 from planners.domains import Domain, DomainCache
-from planners.grasp_planning import PlanningResult, plan_task
+from planners.grasp_planning import HandoffGap, PlanningResult, plan_task
 from planners.plan import Plan
 from planners.scheduling import (
     RRT_METHODS,
-    Clearance,
     ExcludeKey,
     MotionPlanningError,
     ScheduleParams,
@@ -41,9 +41,6 @@ from scenarios.errors import InfeasibleError, InputError
 from scenarios.task import Task
 
 DEFAULT_REPLANS = 3
-HANDOFF_GAP_M = 0.01
-"""Room a hand-off's giver and taker keep between them, fingers open (physics tracks a
-configuration within millimetres, and a weld seats the assembly in the taker's grasp)."""
 VIDEO_FPS = 30.0
 VIEWER_FPS = 60.0
 FINAL_SETTLE_S = 0.5
@@ -170,7 +167,7 @@ class CellSession:
     task: Task
     world: World = None
     checker: CollisionChecker = None
-    _open_fingers: Clearance | None = field(default=None, init=False, repr=False)
+    _handoff_gap: HandoffGap | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self):
         if self.world is None:
@@ -179,45 +176,12 @@ class CellSession:
             self.checker = CollisionChecker(self.world)
 
     @property
-    def open_fingers(self) -> Clearance:
-        """Distances between robots (fingers open) up to 5 cm, built on first use."""
-        if self._open_fingers is None:
-            xml = self.checker.pair_world.robot_xml
-            self._open_fingers = Clearance(self.task, xml, 0.05)
-        return self._open_fingers
-
-
-def _gap(clearance: Clearance, qa, qb) -> float:
-    clearance.place(object(), [qb], {})
-    return clearance.distance(qa)
-
-
-class HandoffGapChecker:
-    """The collision checker `run_task` plans with: every query goes to `checker`, except that
-    a giver and a taker at hand-off values (both from the hand-off domains `registry` holds,
-    see `ExcludingDomainCache`) also collide when they come within `gap` of each other,
-    fingers open (measured by `clearance`).
-
-    Algorithm 2 asks only that giver and taker do not touch. Two grippers on neighbouring
-    grasps of one 15 cm plate then stand half a millimetre apart, which physics does not keep
-    (the taker's weld seats the plate in its planned grasp, the arms yield millimetres), so the
-    robots touch during the swap. With the gap the chain uses grasps that leave room, or an
-    intermediate hand-off."""
-
-    def __init__(self, checker, clearance: Clearance, registry: set, gap: float = HANDOFF_GAP_M):
-        self._checker, self._clearance = checker, clearance
-        self._registry, self._gap = registry, gap
-
-    def __getattr__(self, name):
-        return getattr(self._checker, name)
-
-    def robots_collide(self, qa, qb) -> bool:
-        if self._checker.robots_collide(qa, qb):
-            return True
-        a, b = np.asarray(qa, dtype=float), np.asarray(qb, dtype=float)
-        if a.tobytes() in self._registry and b.tobytes() in self._registry:
-            return _gap(self._clearance, a, b) < self._gap
-        return False
+    def handoff_gap(self) -> HandoffGap:
+        """Algorithm 2's giver-taker gap for this task, kept across replans (its distances are
+        memoised)."""
+        if self._handoff_gap is None:
+            self._handoff_gap = HandoffGap.for_checker(self.task, self.checker)
+        return self._handoff_gap
 
 
 def prepare(
@@ -407,15 +371,13 @@ class ExcludingDomainCache(DomainCache):
     """
 
     excluded: set = field(default_factory=set)
-    clear_of_floor: dict = field(default_factory=dict)
-    handoff_values: set = field(default_factory=set)
 
     @staticmethod
-    def _filter(domain: Domain, configs: list[np.ndarray], keep=None) -> Domain:
-        """The domain without `configs` and, when `keep` is given, without its False values."""
-        if not configs and keep is None:
+    def _filter(domain: Domain, configs: list[np.ndarray]) -> Domain:
+        """The domain without `configs`."""
+        if not configs:
             return domain
-        keep = np.ones(len(domain), bool) if keep is None else np.array(keep, bool)
+        keep = np.ones(len(domain), bool)
         for q in configs:
             keep &= ~np.all(np.abs(domain.configs - np.asarray(q)) < 1e-6, axis=1)
         labels = tuple(lab for lab, k in zip(domain.labels, keep, strict=True) if k)
@@ -428,60 +390,26 @@ class ExcludingDomainCache(DomainCache):
             out[v] = self._filter(d, drop)
         return out
 
-    def handoff(self, task, assembly, world_T_goal, checker, *args, **kwargs):
-        """The hand-off domain without excluded values and without the configurations that
-        stand on a part still lying on the floor (every part outside the assembly is taken to
-        lie at its initial pose: the hand-off domain itself ignores the floor's parts). Its
-        values are remembered in `handoff_values` (see `HandoffGapChecker`)."""
-        d = super().handoff(task, assembly, world_T_goal, checker, *args, **kwargs)
+    def handoff(self, task, assembly, *args, **kwargs):
+        d = super().handoff(task, assembly, *args, **kwargs)
         drop = [np.array(k[2]) for k in self.excluded if k[0] == "handoff" and k[1] == assembly]
-        d = self._filter(d, drop, self._clear_of_floor_parts(task, assembly, d, checker))
-        self.handoff_values.update(q.tobytes() for q in d.configs)
-        return d
-
-    def _clear_of_floor_parts(self, task, assembly, domain: Domain, checker) -> np.ndarray | None:
-        """Which values touch no part lying on the floor (memoised); None without a checker
-        that answers assembly collisions. Bounding circles (robot spheres and part spheres seen
-        from above) skip the far parts; MuJoCo answers for the rest."""
-        if not hasattr(checker, "assembly_collides") or len(domain) == 0:
-            return None
-        key = (assembly, hash(domain.configs.tobytes()))
-        if key not in self.clear_of_floor:
-            inside = set(task.assembly_parts(assembly))
-            lying = [p for p in task.parts if p.name not in inside]
-            keep = np.ones(len(domain), bool)
-            near = _near_parts(domain.configs, lying, getattr(checker, "bounds", None))
-            for i in np.flatnonzero(near.any(axis=1)):
-                poses = {
-                    p.name: p.world_T_initial for p, n in zip(lying, near[i], strict=True) if n
-                }
-                keep[i] = not checker.assembly_collides(domain.configs[i], poses)
-            self.clear_of_floor[key] = keep
-        return self.clear_of_floor[key]
+        return self._filter(d, drop)
 
 
-def _near_parts(configs: np.ndarray, parts, bounds) -> np.ndarray:
-    """(configs x parts) whether a robot's bounding spheres may reach a part's bounding sphere
-    at its initial pose, seen from above (heights left out, which only errs towards near);
-    all True without bounds."""
-    if bounds is None or not parts:
-        return np.ones((len(configs), len(parts)), bool)
-    sph = np.asarray(bounds.spheres, dtype=float)
-    c, s = np.cos(configs[:, 2])[:, None], np.sin(configs[:, 2])[:, None]
-    x = configs[:, :1] + c * sph[None, :, 0] - s * sph[None, :, 1]
-    y = configs[:, 1:2] + s * sph[None, :, 0] + c * sph[None, :, 1]
-    centres = np.array([p.world_T_initial.pos[:2] for p in parts])
-    radii = np.array(
-        [
-            max(float(np.linalg.norm(g.part_T_geom.pos) + np.linalg.norm(g.size)) for g in p.geoms)
-            for p in parts
-        ]
-    )
-    dist = np.hypot(
-        x[:, :, None] - centres[None, None, :, 0], y[:, :, None] - centres[None, None, :, 1]
-    )
-    gap = dist - sph[None, :, 3, None] - radii[None, None, :]
-    return (gap <= 0.0).any(axis=1)
+@dataclass(frozen=True)
+class ScheduledPlan:
+    """What `plan_and_schedule` did: the last grasp plan, its allocation and schedule (None
+    when `failure` names why no schedule was found), and the remedies applied."""
+
+    planning: PlanningResult | None
+    allocation: Allocation | None
+    schedule: ScheduleResult | None
+    excluded: tuple[ExcludeKey, ...]
+    replans: int
+    planning_s: float
+    motion_s: float
+    failed_moves: tuple[str, ...] = ()
+    failure: str | None = None
 
 
 @dataclass(frozen=True)
@@ -501,7 +429,7 @@ class RunResult:
     schedule: ScheduleResult | None = None
 
 
-def run_task(
+def plan_and_schedule(
     task: Task,
     *,
     planner: str = "anytime",
@@ -512,51 +440,42 @@ def run_task(
     session: CellSession | None = None,
     cache: DomainCache | None = None,
     schedule_params: ScheduleParams | None = None,
-    execution_params: ExecutionParams | None = None,
-    video=None,
     progress: Callable[[str], None] | None = None,
-    viewer=False,
-    speedup: float = 1.0,
-    max_video_s: float | None = None,
     plan_progress: Callable[[int, float], None] | None = None,
     **plan_kwargs,
-) -> RunResult:
-    """plan_task + allocate + schedule + motion + execute, replanning on a move without path.
-
-    InfeasibleError from grasp planning propagates (the CLI reports it, exit 1). A move with no
-    path after `max_replans` replans gives an unsuccessful result naming the move.
-    """
-    clock = time.perf_counter()
-    if viewer is True and not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
-        raise InputError("--viewer needs a display: DISPLAY is not set")
+) -> ScheduledPlan:
+    """plan_task + allocate + schedule (every motion), replanning on a move without path: the
+    configuration it ends at is dropped from its domain and the grasps are planned again, up
+    to `max_replans` times. The final plan is one `execute_plan` schedules the same way (same
+    seed), so it is the plan to save. InfeasibleError from grasp planning propagates; a move
+    still without path, or another scheduling failure, is named in `failure`."""
     session = session or CellSession(task)
     base = cache or DomainCache()
     excl = ExcludingDomainCache(directory=base.directory)
-    checker = HandoffGapChecker(session.checker, session.open_fingers, excl.handoff_values)
+    plan_kwargs.setdefault("handoff_gap", session.handoff_gap)
     say = progress or (lambda message: None)
     planning_s = motion_s = 0.0
     failed: list[str] = []
     result = None
 
-    def unsuccessful(message: str, attempt: int) -> RunResult:
-        """A run that never reached physics: the failure named, the times so far."""
-        return RunResult(
+    def unsuccessful(message: str, attempt: int) -> ScheduledPlan:
+        return ScheduledPlan(
             result,
-            failed_before_physics(message, motion_s),
+            None,
+            None,
             tuple(excl.excluded),
             attempt,
             planning_s,
             motion_s,
-            0.0,
-            time.perf_counter() - clock,
             tuple(failed),
+            message,
         )
 
     for attempt in range(max_replans + 1):
         t0 = time.perf_counter()
         result = plan_task(
             task,
-            checker,
+            session.checker,
             planner=planner,
             seed=seed,
             time_limit=time_limit,
@@ -583,6 +502,67 @@ def run_task(
             motion_s += time.perf_counter() - t1
             return unsuccessful(str(exc), attempt)
         motion_s += time.perf_counter() - t1
+        return ScheduledPlan(
+            result,
+            allocation,
+            sched,
+            tuple(excl.excluded),
+            attempt,
+            planning_s,
+            motion_s,
+            tuple(failed),
+        )
+    raise AssertionError("unreachable")
+
+
+def run_task(
+    task: Task,
+    *,
+    planner: str = "anytime",
+    seed: int = 0,
+    time_limit: float | None = None,
+    patience: float | None = 15.0,
+    max_replans: int = DEFAULT_REPLANS,
+    session: CellSession | None = None,
+    cache: DomainCache | None = None,
+    schedule_params: ScheduleParams | None = None,
+    execution_params: ExecutionParams | None = None,
+    video=None,
+    progress: Callable[[str], None] | None = None,
+    viewer=False,
+    speedup: float = 1.0,
+    max_video_s: float | None = None,
+    plan_progress: Callable[[int, float], None] | None = None,
+    **plan_kwargs,
+) -> RunResult:
+    """plan_and_schedule (replanning on a move without path) + physics + the verdict.
+
+    InfeasibleError from grasp planning propagates (the CLI reports it, exit 1). A move with no
+    path after `max_replans` replans gives an unsuccessful result naming the move.
+    """
+    clock = time.perf_counter()
+    if viewer is True and not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        raise InputError("--viewer needs a display: DISPLAY is not set")
+    session = session or CellSession(task)
+    say = progress or (lambda message: None)
+    scheduled = plan_and_schedule(
+        task,
+        planner=planner,
+        seed=seed,
+        time_limit=time_limit,
+        patience=patience,
+        max_replans=max_replans,
+        session=session,
+        cache=cache,
+        schedule_params=schedule_params,
+        progress=progress,
+        plan_progress=plan_progress,
+        **plan_kwargs,
+    )
+    if scheduled.failure is not None:
+        execution, wall_s = failed_before_physics(scheduled.failure, scheduled.motion_s), 0.0
+    else:
+        sched = scheduled.schedule
         say(f"scheduled {len(sched.moves)} moves in {sched.motion_s:.2f} s; running physics")
         record = run_physics(
             session.world,
@@ -595,22 +575,21 @@ def run_task(
             max_video_s,
             task_camera(task),
         )
-        execution = judge_record(task, record, sched, allocation)
-        execution = _with_motion_s(execution, motion_s)
-        return RunResult(
-            result,
-            execution,
-            tuple(excl.excluded),
-            attempt,
-            planning_s,
-            motion_s,
-            record.wall_s,
-            time.perf_counter() - clock,
-            tuple(failed),
-            allocation,
-            sched,
-        )
-    raise AssertionError("unreachable")
+        execution = judge_record(task, record, sched, scheduled.allocation)
+        execution, wall_s = _with_motion_s(execution, scheduled.motion_s), record.wall_s
+    return RunResult(
+        planning=scheduled.planning,
+        execution=execution,
+        excluded=scheduled.excluded,
+        replans=scheduled.replans,
+        planning_s=scheduled.planning_s,
+        motion_s=scheduled.motion_s,
+        execution_s=wall_s,
+        total_s=time.perf_counter() - clock,
+        failed_moves=scheduled.failed_moves,
+        allocation=scheduled.allocation,
+        schedule=scheduled.schedule,
+    )
 
 
 def _with_motion_s(result: ExecutionResult, motion_s: float) -> ExecutionResult:

@@ -12,6 +12,11 @@ assembly: the giver is the robot of the former operation at its operation config
 does not move), and the first taker must clear every robot of that team. Every other value
 holds the assembly alone and is stable. A large assembly (a long partial staircase) often has
 no carrier: the grasps that built it hold parts at its ends, far from its centre of mass.
+
+A giver and a taker that are both hand-off domain values collide when they come within
+HANDOFF_GAP_M of each other with fingers open (`HandoffGap`), in Algorithm 2 and in
+`verify_plan` alike, so every caller (plan, run, execute of a saved plan, the benches) plans
+hand-offs that physics can hold.
 """
 
 from __future__ import annotations
@@ -20,10 +25,13 @@ import dataclasses
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
+from cell.collision import RobotBounds, robot_bounds
 from cell.kinematics import world_T_tcp
+from models import YOUBOT_XML
 from planners.anytime import anytime
 from planners.csp import GraspCSP, GraspPlan, GraspProblem, Stop, Variable
 from planners.domains import (
@@ -44,6 +52,68 @@ from scenarios.poses import Pose
 from scenarios.task import Task
 
 PLANNERS = ("naive", "anytime")
+HANDOFF_GAP_M = 0.01
+"""Room (m) a hand-off's giver and taker keep between them, fingers open (physics tracks a
+configuration within millimetres, and a weld seats the assembly in the taker's grasp)."""
+
+
+class HandoffGap:
+    """How far apart a hand-off's giver and taker stand, fingers open: a MuJoCo distance query
+    (planners.scheduling.Clearance with margin `gap`) behind a bounding-sphere pre-check,
+    memoised per pair; built once per task, its world compiled on first use.
+
+    Algorithm 2 itself asks only that giver and taker do not touch. Two grippers on
+    neighbouring grasps of one 15 cm plate then stand half a millimetre apart, which physics
+    does not keep (the taker's weld seats the plate in its planned grasp, the arms yield
+    millimetres), so the robots touch during the swap. With the gap the chain uses grasps that
+    leave room, or an intermediate hand-off. `gap=0` turns the rule off."""
+
+    def __init__(self, task: Task, gap: float = HANDOFF_GAP_M, robot_xml: Path = YOUBOT_XML):
+        if not (isinstance(gap, int | float) and gap >= 0):
+            raise InputError(f"hand-off gap must be a number of m >= 0, got {gap!r}")
+        self.task, self.gap, self.robot_xml = task, float(gap), robot_xml
+        self.queries = 0
+        self._clearance = None
+        self._bounds: RobotBounds | None = None
+        self._memo: dict[tuple[bytes, bytes], float] = {}
+
+    @classmethod
+    def for_checker(cls, task: Task, checker, gap: float = HANDOFF_GAP_M) -> HandoffGap:
+        """The gap for the robot model of `checker` (a cell.collision.CollisionChecker; the
+        YouBot for a checker without a pair world, such as a test's stand-in)."""
+        pair = getattr(checker, "pair_world", None)
+        return cls(task, gap, getattr(pair, "robot_xml", YOUBOT_XML))
+
+    def _world(self):
+        if self._clearance is None:
+            from planners.scheduling import Clearance  # OMPL and motion: only when asked
+
+            self._clearance = Clearance(self.task, self.robot_xml, self.gap)
+            self._bounds = robot_bounds(self._clearance.world, 0)
+        return self._clearance
+
+    def distance(self, qa, qb) -> float:
+        """The distance (m) between robots at qa and qb, fingers open, capped at the gap."""
+        a, b = np.asarray(qa, dtype=float), np.asarray(qb, dtype=float)
+        key = (a.tobytes(), b.tobytes())
+        key = key if key[0] <= key[1] else (key[1], key[0])
+        d = self._memo.get(key)
+        if d is None:
+            clearance = self._world()
+            sa, sb = self._bounds.world_spheres(a), self._bounds.world_spheres(b)
+            centres = np.linalg.norm(sa[:, None, :3] - sb[None, :, :3], axis=-1)
+            if np.all(centres - sa[:, None, 3] - sb[None, :, 3] >= self.gap):
+                d = self.gap
+            else:
+                self.queries += 1
+                clearance.place(key, [b], {})
+                d = clearance.distance(a)
+            self._memo[key] = d
+        return d
+
+    def too_close(self, qa, qb) -> bool:
+        """Whether robots at qa and qb come within the gap of each other (fingers open)."""
+        return self.gap > 0 and self.distance(qa, qb) < self.gap
 
 
 class HandoffError(InfeasibleError):
@@ -99,11 +169,16 @@ def plan_task(
     progress: Callable[[int, float], None] | None = None,
     max_handoff_steps: int = 3,
     local_search: str = "min-conflicts",
+    handoff_gap: HandoffGap | None = None,
 ) -> PlanningResult:
-    """Plan grasps for every operation, then a hand-off chain for every remaining regrasp."""
+    """Plan grasps for every operation, then a hand-off chain for every remaining regrasp
+    (`handoff_gap`: giver and taker room, default HandoffGap.for_checker; pass one built once
+    per task to reuse its distances across calls)."""
     if planner not in PLANNERS:
         raise InputError(f"unknown planner {planner!r}; planners are {', '.join(PLANNERS)}")
     cache = cache or DomainCache()
+    if handoff_gap is None:
+        handoff_gap = HandoffGap.for_checker(task, checker)
     t0 = time.perf_counter()
     domains = shuffled(cache.domains(task, checker, params), seed)
     domains_s = time.perf_counter() - t0
@@ -148,6 +223,7 @@ def plan_task(
                 cache=cache,
                 seed=seed,
                 max_steps=max_handoff_steps,
+                handoff_gap=handoff_gap,
             )
             regrasp_wall.append(time.perf_counter() - started)
             regrasps.append(rp)
@@ -218,11 +294,14 @@ def plan_handoff(
     cache: DomainCache,
     seed: int = 0,
     max_steps: int = 3,
+    handoff_gap: HandoffGap | None = None,
 ) -> tuple[RegraspPlan, tuple[HandoffStep, ...], Pose]:
     """Algorithm 2 for link `lid`, which `assignment` leaves a regrasp, at the first hand-off
     site where it succeeds (module docstring); `team`: the former operation's values.
     Returns the chain's plan, its steps and the site's frame; HandoffError naming every
     site tried and why it failed when there is none."""
+    if handoff_gap is None:
+        handoff_gap = HandoffGap.for_checker(task, checker)
     link = csp.links[lid]
     former, latter, assembly = link.sources[0][0].op, link.target.op, link.target.assembly
     initial, goal = regrasp_endpoints(csp, assignment, lid)
@@ -264,7 +343,7 @@ def plan_handoff(
         domain = shuffled({None: cache.handoff(task, assembly, site.frame, checker, params)}, seed)[
             None
         ]
-        rp, steps = _regrasp_at(site, domain, starts, goal, checker, max_steps)
+        rp, steps = _regrasp_at(site, domain, starts, goal, checker, handoff_gap, max_steps)
         checks += rp.collision_checks
         if rp.solved:
             return dataclasses.replace(rp, collision_checks=checks), steps, site.frame
@@ -282,9 +361,13 @@ def plan_handoff(
     )
 
 
-def _regrasp_at(site: _Site, domain: Domain, starts, goal, checker, max_steps):
+def _regrasp_at(
+    site: _Site, domain: Domain, starts, goal, checker, handoff_gap: HandoffGap, max_steps
+):
     """Algorithm 2 over the domain at one site; the configurations of the team (if any) with
-    labels in `starts` are the first givers, and a first taker must clear the whole team."""
+    labels in `starts` are the first givers, and a first taker must clear the whole team. Two
+    domain values are compatible when they neither touch nor come within the hand-off gap
+    (asked only for the giver-taker pairs the search considers, after the contact query)."""
     n = len(domain)
     labels = list(domain.labels) + [h.label for h in site.team]
     configs = np.vstack([domain.configs, *[h.config[None] for h in site.team]])
@@ -299,7 +382,8 @@ def _regrasp_at(site: _Site, domain: Domain, starts, goal, checker, max_steps):
             extra += len(site.team) - 1
             other = configs[min(a, b)]
             return any(checker.robots_collide(h.config, other) for h in site.team)
-        return checker.robots_collide(configs[a], configs[b])
+        qa, qb = configs[a], configs[b]
+        return checker.robots_collide(qa, qb) or handoff_gap.too_close(qa, qb)
 
     rp = plan_regrasp(q_initial, q_goal, labels, collides, max_steps=max_steps, q_any=range(n))
     rp = dataclasses.replace(rp, collision_checks=rp.collision_checks + extra)
@@ -313,11 +397,20 @@ def _regrasp_at(site: _Site, domain: Domain, starts, goal, checker, max_steps):
 
 
 def verify_plan(
-    plan: Plan, task: Task, checker, tolerance_m: float = 1e-3, tolerance_rad: float = 1e-3
+    plan: Plan,
+    task: Task,
+    checker,
+    tolerance_m: float = 1e-3,
+    tolerance_rad: float = 1e-3,
+    handoff_gap: HandoffGap | None = None,
 ) -> list[str]:
     """Fresh checks of a plan: every configuration reaches its grasp and no two robots of an
     operation or a hand-off collide, nor the first taker of a hand-off at an operation's site
-    and that operation's robots. Returns the problems found ([] for a valid plan)."""
+    and that operation's robots; a hand-off's giver and taker (both hand-off values: not an
+    operation's robot giving where it stands) keep the hand-off gap. Returns the problems
+    found ([] for a valid plan)."""
+    if handoff_gap is None:
+        handoff_gap = HandoffGap.for_checker(task, checker)
     problems = []
 
     def check_reach(what: str, world_T_part, h: Holding) -> None:
@@ -350,10 +443,18 @@ def verify_plan(
                 if checker.robots_collide(ha.config, hb.config):
                     problems.append(f"robots at {va} and {vb} collide")
     for link in plan.links:
+        at_site = link.world_T_handoff == task.sequence[link.former].world_T_goal
         for s, step in enumerate(link.handoffs):
-            if checker.robots_collide(step.giver.config, step.taker.config):
+            giver, taker = step.giver.config, step.taker.config
+            if checker.robots_collide(giver, taker):
                 problems.append(f"hand-off {s} of {link.assembly!r}: giver and taker collide")
-        if link.handoffs and link.world_T_handoff == task.sequence[link.former].world_T_goal:
+            elif not (at_site and s == 0) and handoff_gap.too_close(giver, taker):
+                problems.append(
+                    f"hand-off {s} of {link.assembly!r}: giver and taker "
+                    f"{handoff_gap.distance(giver, taker) * 1000:.1f} mm apart, closer than "
+                    f"the hand-off gap of {handoff_gap.gap * 1000:g} mm"
+                )
+        if link.handoffs and at_site:
             taker = link.handoffs[0].taker
             for va, ha in by_op.get(link.former, []):
                 if checker.robots_collide(ha.config, taker.config):

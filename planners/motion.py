@@ -356,7 +356,9 @@ def _write_state(state, q: np.ndarray, free: np.ndarray) -> None:
 def _read_state(state, free: np.ndarray, held: np.ndarray) -> np.ndarray:
     """The 8-vector of an OMPL state: held joints from `held`, free ones from the state."""
     xy = state[0]
-    q = np.r_[xy[0], xy[1], state[1].value, held]
+    q = np.empty(DOF)
+    q[0], q[1], q[2] = xy[0], xy[1], state[1].value
+    q[3:] = held
     if free.size:
         joints = state[2]
         for k, i in enumerate(free):
@@ -398,7 +400,9 @@ def _ompl_path(
     spent: Callable[[], int] = lambda: 0,
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """RRT-Connect then simplification: the raw solution's and the simplified one's vertices,
-    or None within the limits (each phase gets `time_limit` and `max_checks` more checks)."""
+    or None within the limits. Simplification removes vertices, then shortcuts farthest states
+    first (OMPL's rope shortcut): on the chair's moves as short as OMPL's simplifySolution at
+    under a third of its validity checks, and bounded by the path rather than by a limit."""
     with _ompl_log_level(ou.LOG_NONE):
         # Reseeding after the first planner logs an error, yet it does reseed (checked).
         ou.RNG.setSeed(seed + 1)
@@ -420,9 +424,11 @@ def _ompl_path(
             raw = np.array(
                 [_read_state(s, free, held) for s in setup.getSolutionPath().getStates()]
             )
-            used = spent()
-            setup.simplifySolution(_termination(time_limit, max_checks, lambda: spent() - used))
-            states = setup.getSolutionPath().getStates()
+            simplifier = setup.getPathSimplifier()
+            path = setup.getSolutionPath()
+            simplifier.reduceVertices(path)
+            simplifier.ropeShortcutPath(path)
+            states = path.getStates()
             out = raw, np.array([_read_state(s, free, held) for s in states])
         # Destroyed here, under the quiet log level, rather than whenever Python gets to it.
         del setup, start_state, goal_state, space
@@ -447,7 +453,7 @@ def plan_motion(
     segment is checked first and OMPL is skipped when it is valid. Otherwise RRT-Connect runs
     for up to `time_limit` seconds or, with `max_checks`, until it has made that many validity
     checks (whichever comes first: a check budget gives the same answer on a slow or busy
-    machine), then the path is simplified (within the same limits again). The waypoints are
+    machine), then the path is simplified. The waypoints are
     the simplified path subdivided to `resolution`, every one checked; when one is invalid
     (simplification may cut a corner between its checks) the raw RRT-Connect path is used,
     and when that fails too the outcome is NO_PATH.

@@ -62,6 +62,7 @@ from planners.motion import (
     time_parameterize,
     wrap_angle,
 )
+from planners.validity import MoverValidity
 from scenarios.errors import InfeasibleError
 from scenarios.poses import Pose
 from scenarios.task import Task
@@ -213,6 +214,10 @@ class Clearance:
         self.margin = margin
         self.adr = [np.asarray(r.qpos_adr[:CONFIG_DIM]) for r in self.world.robots]
         self.owner = None
+        self._far = [np.r_[1000.0 + 10.0 * j, 1000.0, 0.0, HOME] for j in range(len(self.adr))]
+        self._away = [
+            np.array([5.0 * k, 0.0, 50.0, 1, 0, 0, 0]) for k in range(len(self.world.parts))
+        ]
 
     def place(self, owner, others, world_T_parts: Mapping[str, Pose]) -> None:
         """The standing robots' configurations and the parts' poses (others far away)."""
@@ -220,12 +225,11 @@ class Clearance:
             return
         qpos = self.world.data.qpos
         for j in range(1, len(self.adr)):
-            far = np.r_[1000.0 + 10.0 * j, 1000.0, 0.0, HOME]
-            qpos[self.adr[j]] = others[j - 1] if j <= len(others) else far
+            qpos[self.adr[j]] = others[j - 1] if j <= len(others) else self._far[j]
         for k, p in enumerate(self.world.parts):
             pose = world_T_parts.get(p.name)
             if pose is None:
-                qpos[p.qpos_adr : p.qpos_adr + 7] = [5.0 * k, 0.0, 50.0, 1, 0, 0, 0]
+                qpos[p.qpos_adr : p.qpos_adr + 7] = self._away[k]
             else:
                 qpos[p.qpos_adr : p.qpos_adr + 3] = pose.pos
                 qpos[p.qpos_adr + 3 : p.qpos_adr + 7] = pose.quat
@@ -317,6 +321,7 @@ class Scheduler:
         self.carried: dict[int, dict[str, Pose]] = {}
         self.waits: list[str] = []
         self.attempts = 0
+        self.holding_team: tuple[str, list[int], dict] | None = None
 
     # -- validity and paths -----------------------------------------------------------------
 
@@ -330,23 +335,25 @@ class Scheduler:
         held = cell.held.get(robot, {})
         scene = self.checker.motion_scene(others, poses, held)
         if self.clearance is None or not ends:
-            return lambda q: not scene.collides(q)
-        clearance = self.clearance
-        owner = object()
-        clearance.place(owner, others, poses)
-        near = self.p.near_end_m**2
-        ends_xy = [np.asarray(e[:2], dtype=float) for e in ends]
-        at_ends = min(clearance.distance(e) for e in ends)
-        near_c = max(0.0, min(self.p.near_clearance_m, at_ends - 0.001))
-        far_c = max(near_c, self.p.clearance_m - 1e-9)
-
-        def valid(q) -> bool:
-            if scene.collides(q):
-                return False
+            valid = MoverValidity(scene)
+        else:
+            clearance = self.clearance
+            owner = object()
             clearance.place(owner, others, poses)
-            d2 = min(float((q[0] - e[0]) ** 2 + (q[1] - e[1]) ** 2) for e in ends_xy)
-            return clearance.distance(q) >= (near_c if d2 < near else far_c)
+            near = self.p.near_end_m**2
+            ends_xy = [np.asarray(e[:2], dtype=float) for e in ends]
+            at_ends = min(clearance.distance(e) for e in ends)
+            near_c = max(0.0, min(self.p.near_clearance_m, at_ends - 0.001))
+            far_c = max(near_c, self.p.clearance_m - 1e-9)
 
+            def room(q) -> bool:
+                clearance.place(owner, others, poses)
+                d2 = min(float((q[0] - e[0]) ** 2 + (q[1] - e[1]) ** 2) for e in ends_xy)
+                return clearance.distance(q) >= (near_c if d2 < near else far_c)
+
+            valid = MoverValidity(scene, room, far_c)
+        for q in ends:
+            valid.fix_arm(q)
         return valid
 
     def _segment(self, a: np.ndarray, b: np.ndarray, res: Resolution) -> np.ndarray:
@@ -465,6 +472,7 @@ class Scheduler:
             last = None if first is None else self._polyline_valid([b, goal], valid, res)
             if last is None:
                 continue
+            valid.fix_arm(a)
             bounds = self.bounds.with_arm_fixed(arm)
             middle, _ = self._rrt_path(
                 a, b, valid, res, bounds, self.p.base_rrt_time_s, self.p.base_rrt_checks
@@ -977,6 +985,9 @@ class Scheduler:
     def assemble(self, cell: _Cell, e: Assemble) -> None:
         """Bring every input (largest first), fasten, release all but the keeper, leave.
 
+        With `e.team_holds` (a hand-off at the operation's site follows) the team keeps
+        holding until the first taker has the output; `handoff` then releases them.
+
         Each input is planned with those before it standing at their places; when one finds
         no path (an earlier robot's arm reaches over its place, say), its moves and those
         after it are undone and it is brought one place earlier, up to `reorders` times; then
@@ -1049,17 +1060,22 @@ class Scheduler:
         output_poses = cell.part_poses()
         output_parts = {p: output_poses[p] for p in self.task.assembly_parts(op.output)}
         grip = cell.grip[e.keeper]
-        released = []
-        for m in order:
-            if m.robot != e.keeper:
-                part = cell.let_go(m.robot)
-                self.steps.append(
-                    Release(m.robot, part, f"{op.name}: robot {m.robot} releases {part}")
-                )
-                released.append((m.robot, part))
+        team = [m.robot for m in order if m.robot != e.keeper]
         cell.take(e.keeper, grip, output_parts)
         config_of = {m.robot: exclude_key_variable(m.variable, m.holding.config) for m in order}
-        self.leave(cell, released, op.name, config_of)
+        if team and e.team_holds:
+            self.holding_team = (op.name, team, config_of)
+            return
+        self._team_leaves(cell, op.name, team, config_of)
+
+    def _team_leaves(self, cell: _Cell, prefix: str, team, config_of) -> None:
+        """The team robots let go of the output, retreat and park."""
+        released = []
+        for robot in team:
+            part = cell.let_go(robot)
+            self.steps.append(Release(robot, part, f"{prefix}: robot {robot} releases {part}"))
+            released.append((robot, part))
+        self.leave(cell, released, prefix, config_of)
 
     def handoff(self, cell: _Cell, e: Pass) -> None:
         name = f"hand-off {e.step} of {e.assembly}"
@@ -1089,6 +1105,10 @@ class Scheduler:
         self.steps.append(
             Handoff(e.giver, given, e.taker, part, f"{name}: robots swap", gripper_T_part)
         )
+        if self.holding_team is not None:
+            prefix, team, config_of = self.holding_team
+            self.holding_team = None
+            self._team_leaves(cell, prefix, team, config_of)
         self.retreat_and_park(
             cell,
             e.giver,
@@ -1109,6 +1129,7 @@ class Scheduler:
         self.spot_of = {r: r for r in range(len(self.parking))}
         self.stranded, self.waits, self.released_pose, self.carried = {}, [], {}, {}
         cell = _Cell(self.task, self.parking)
+        self.holding_team = None
         for e in allocation.events:
             if isinstance(e, Pick):
                 self.pick(cell, e)

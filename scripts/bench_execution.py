@@ -1,7 +1,8 @@
 """Where the time of a full run goes: planning, motion planning per move, physics.
 
-`bench_execution(task, seed)` runs plan -> schedule -> physics once and returns the cost
-breakdown; `python -m scripts.bench_execution chair --seed 0` prints it as JSON.
+`bench_execution(task, seed)` runs `planners.execution.run_task` once (the run of
+`assembly-cell run`, with its replans when a move has no path) and returns the cost breakdown;
+`python -m scripts.bench_execution chair --seed 0` prints it as JSON.
 """
 
 from __future__ import annotations
@@ -10,28 +11,26 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Sequence
 
 import numpy as np
 
-from cell.execute import execute_schedule
-from planners.execution import CellSession, judge_record, prepare
-from planners.grasp_planning import plan_task
+from planners.execution import CellSession, run_task
+from planners.scheduling import RRT_METHODS, MoveStat
 from scenarios.builtin import builtin_task
 from scenarios.task import Task
 
 
-def bench_execution(task: Task, seed: int = 0, patience: float = 2.0, time_limit=30.0) -> dict:
-    """One run's cost: setup, grasp planning, motion (per-move statistics), physics."""
-    clock = time.perf_counter()
-    session = CellSession(task)
-    setup_s = time.perf_counter() - clock
-    t0 = time.perf_counter()
-    planning = plan_task(task, session.checker, seed=seed, patience=patience, time_limit=time_limit)
-    planning_s = time.perf_counter() - t0
-    allocation, sched = prepare(task, planning.plan, session, seed=seed)
-    record = execute_schedule(session.world, sched.schedule)
-    result = judge_record(task, record, sched, allocation)
-    planned = [m for m in sched.moves if m.method != "scripted"]
+def _median(values: Sequence[float]) -> float:
+    return float(np.median(values)) if len(values) else 0.0
+
+
+def move_statistics(moves: Sequence[MoveStat]) -> dict:
+    """Per-move statistics of a schedule: planning time (ms) of the planned (not scripted)
+    moves, per method (moves, seconds, validity checks), and the median time and checks of
+    the moves that needed RRT-Connect (planners.scheduling.RRT_METHODS; 0 when none did)."""
+    planned = [m for m in moves if m.method != "scripted"]
+    rrt = [m for m in planned if m.method in RRT_METHODS]
     per_method: dict[str, dict] = {}
     for m in planned:
         entry = per_method.setdefault(m.method, {"moves": 0, "s": 0.0, "checks": 0})
@@ -40,27 +39,47 @@ def bench_execution(task: Task, seed: int = 0, patience: float = 2.0, time_limit
         entry["checks"] += m.checks
     times_ms = np.array([m.planning_s * 1000 for m in planned]) if planned else np.zeros(1)
     return {
-        "task": task.name,
-        "seed": seed,
-        "success": result.success,
-        "execution": result.report(),
-        "setup_s": round(setup_s, 3),
-        "planning_s": round(planning_s, 3),
-        "domains_s": round(planning.domains_s, 3),
-        "motion_s": round(sched.motion_s, 3),
-        "moves": len(sched.moves),
+        "moves": len(moves),
         "move_ms_median": round(float(np.median(times_ms)), 2),
         "move_ms_p90": round(float(np.percentile(times_ms, 90)), 2),
         "move_ms_max": round(float(times_ms.max()), 2),
+        "rrt_ms_median": round(_median([m.planning_s * 1000 for m in rrt]), 2),
+        "rrt_checks_median": round(_median([m.checks for m in rrt]), 1),
         "moves_by_method": {
             k: {"moves": v["moves"], "s": round(v["s"], 3), "checks": v["checks"]}
             for k, v in sorted(per_method.items())
         },
-        "sim_s": round(record.sim_s, 2),
-        "physics_steps": record.physics_steps,
-        "execution_s": round(record.wall_s, 3),
-        "realtime_factor": round(record.realtime_factor, 2),
-        "us_per_physics_step": round(1e6 * record.wall_s / max(record.physics_steps, 1), 1),
+    }
+
+
+def bench_execution(task: Task, seed: int = 0, patience: float = 2.0, time_limit=30.0) -> dict:
+    """One run's cost: setup, grasp planning (every replan included), motion (per-move
+    statistics of the schedule that ran), physics. InfeasibleError from grasp planning
+    propagates, as from `run_task`."""
+    clock = time.perf_counter()
+    session = CellSession(task)
+    setup_s = time.perf_counter() - clock
+    result = run_task(task, seed=seed, patience=patience, time_limit=time_limit, session=session)
+    execution = result.execution
+    moves = result.schedule.moves if result.schedule is not None else ()
+    steps = round(execution.sim_s / session.world.model.opt.timestep)
+    return {
+        "task": task.name,
+        "seed": seed,
+        "success": execution.success,
+        "execution": execution.report(),
+        "replans": result.replans,
+        "failed_moves": list(result.failed_moves),
+        "setup_s": round(setup_s, 3),
+        "planning_s": round(result.planning_s, 3),
+        "domains_s": round(result.planning.domains_s, 3) if result.planning else 0.0,
+        "motion_s": round(result.motion_s, 3),
+        **move_statistics(moves),
+        "sim_s": round(execution.sim_s, 2),
+        "physics_steps": steps,
+        "execution_s": round(result.execution_s, 3),
+        "realtime_factor": round(execution.realtime_factor, 2) if steps else None,
+        "us_per_physics_step": round(1e6 * result.execution_s / max(steps, 1), 1),
         "total_s": round(time.perf_counter() - clock, 3),
     }
 

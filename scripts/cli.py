@@ -96,7 +96,9 @@ def _domain_params(args: argparse.Namespace):
 
 
 def plan_from_args(args: argparse.Namespace):
-    """Domains, grasp plan and hand-offs for the command-line options; returns (task, result)."""
+    """Domains, grasp plan and hand-offs for the command-line options; returns (task, result,
+    scheduled): with --motions `scheduled` is planners.execution.plan_and_schedule's result
+    (`result` is None when it failed), otherwise None."""
     from cell.collision import CollisionChecker
     from cell.world import World
     from planners.domains import DomainCache
@@ -104,27 +106,45 @@ def plan_from_args(args: argparse.Namespace):
 
     task = _task_with_team(args)
     _say(args, f"task {task.name}: {len(task.sequence)} operations, team of {task.robots}")
-    checker = CollisionChecker(World(task))
     cache = DomainCache(Path(args.cache_dir) if args.cache_dir else None)
-    result = plan_task(
-        task,
-        checker,
+    options = dict(
         planner=args.planner,
         seed=args.seed,
         time_limit=args.time_limit,
         patience=args.patience,
         params=_domain_params(args),
         cache=cache,
-        progress=_progress(args.quiet),
         local_search=args.local_search,
     )
+    if getattr(args, "motions", False):
+        from planners.execution import plan_and_schedule
+
+        scheduled = plan_and_schedule(
+            task,
+            plan_progress=_progress(args.quiet),
+            progress=lambda message: _say(args, message),
+            **options,
+        )
+        if scheduled.failure is not None:
+            return task, None, scheduled
+        result = scheduled.planning
+    else:
+        checker = CollisionChecker(World(task))
+        result = plan_task(task, checker, progress=_progress(args.quiet), **options)
+        scheduled = None
     _say(
         args,
         f"{args.planner}: {result.plan.regrasps} regrasps, {result.plan.handoffs} hand-offs, "
         f"{result.planning_s:.2f} s planning ({result.grasp_plan.stop.value}), "
         f"domains {result.domains_s:.2f} s ({'cached' if cache.hits else 'built'})",
     )
-    return task, result
+    if scheduled is not None:
+        _say(
+            args,
+            f"every move planned: {len(scheduled.schedule.moves)} moves in "
+            f"{scheduled.motion_s:.2f} s, {scheduled.replans} replans",
+        )
+    return task, result, scheduled
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
@@ -136,10 +156,18 @@ def cmd_plan(args: argparse.Namespace) -> int:
     _check_report_path(args.report)
     if Path(args.out).is_dir():
         raise InputError(f"--out {args.out} is a folder, not a file")
-    task, result = plan_from_args(args)
+    task, result, scheduled = plan_from_args(args)
+    if result is None:
+        print(
+            f"assembly-cell: no plan with every move planned: {scheduled.failure}", file=sys.stderr
+        )
+        return EXIT_FAILED
     save_plan(result.plan, args.out)
     if args.report:
         report = planning_report(task, result, robots=task.robots, total_s=time.monotonic() - start)
+        if scheduled is not None:
+            report["replans"] = scheduled.replans
+            report["timings"]["motion_s"] = scheduled.motion_s
         write_json_atomic(args.report, report)
     return EXIT_OK
 
@@ -248,7 +276,14 @@ def cmd_execute(args: argparse.Namespace) -> int:
     report = plan_report(task, plan, total_s=time.monotonic() - start)
     report["timings"].update(motion_s=execution.motion_s, execution_s=execution.execution_s)
     report["plan"] = str(args.plan)
-    return _finish_run(args, task, report, execution, args.video)
+    status = _finish_run(args, task, report, execution, args.video)
+    if execution.steps_total == 0 and execution.failure:
+        _say(
+            args,
+            "a saved plan is executed as it is: `plan --motions` saves one whose every move has "
+            "a path, and `run` plans the grasps again when a move has none",
+        )
+    return status
 
 
 def _nonnegative_float(text: str) -> float:
@@ -380,7 +415,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
         result = bench_execution(resolve_task(args.task), seed=args.seed, patience=args.patience)
         print(json.dumps(result, indent=2))
-        return EXIT_OK
+        return EXIT_OK if result["success"] else EXIT_FAILED
     if which == "motion":
         from scripts.bench_motion import bench_motion
 
@@ -499,6 +534,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plan", help="plan grasps (and hand-offs) and write the plan")
     _add_planning_options(p)
     p.add_argument("--out", required=True, metavar="PLAN.json")
+    p.add_argument(
+        "--motions",
+        action="store_true",
+        help="also plan every move, planning grasps again when one has no path, so that "
+        "`execute` of the saved plan finds the same paths",
+    )
     p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser("run", help="plan, schedule, execute in physics, report")

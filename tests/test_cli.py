@@ -173,3 +173,28 @@ def test_bench_out_dir_that_is_a_file_is_bad_input(tmp_path, capsys):
     assert main(["bench", "profile", "--task", "chair", "--out-dir", str(taken)]) == 2
     assert "not a folder" in capsys.readouterr().err
     assert taken.read_text() == "keep me"
+
+
+def test_plan_with_motions_saves_a_plan_whose_moves_were_all_found(tmp_path, capsys):
+    out, report = tmp_path / "plan.json", tmp_path / "report.json"
+    argv = ["plan", "stairs-1", "--motions", "--out", str(out), "--report", str(report)]
+    assert main([*argv, "--patience", "1"]) == 0
+    rep = json.loads(report.read_text())
+    assert rep["replans"] >= 0 and rep["timings"]["motion_s"] > 0
+    assert "every move planned" in capsys.readouterr().err
+    assert main(["execute", str(out), "--quiet"]) == 0
+
+
+def test_plan_with_motions_that_find_no_path_exits_1_and_writes_nothing(
+    tmp_path, capsys, monkeypatch
+):
+    import planners.execution as execution
+
+    def no_path(task, **kwargs):
+        return execution.ScheduledPlan(None, None, None, (), 3, 0.1, 0.2, ("m",), "no path for m")
+
+    monkeypatch.setattr(execution, "plan_and_schedule", no_path)
+    out = tmp_path / "plan.json"
+    assert main(["plan", "stairs-1", "--motions", "--out", str(out), "--quiet"]) == 1
+    assert "no plan with every move planned: no path for m" in capsys.readouterr().err
+    assert not out.exists()

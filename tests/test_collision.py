@@ -189,3 +189,35 @@ def test_bench_collisions_smoke():
     assert result["ratio"] == pytest.approx(
         result["ours_checks_per_s"] / result["raw_checks_per_s"]
     )
+
+
+def test_planar_reach_holds_the_chassis_and_is_none_in_collision(checker, candle):
+    scene = checker.motion_scene()
+    reach = scene.planar_reach(candle)
+    # The 0.570 x 0.360 x 0.100 m chassis box alone has a bounding sphere of 0.3408 m; the
+    # candle arm stands over the chassis.
+    assert 0.3407 <= reach < 0.6
+    assert scene.planar_reach(INTO_FLOOR) is None
+
+
+def test_planar_clear_is_sound_and_answers_far_from_standing_things(checker, world1, candle):
+    """Wherever planar_clear says free, MuJoCo agrees; it says free far away, never in contact."""
+    standing = at(candle, x=0.0)
+    parts = {"plate": Pose([0.0, 1.0, 0.05]), "block": Pose([-1.0, -0.5, 0.02])}
+    scene = checker.motion_scene(others=[standing], world_T_parts=parts)
+    mover = at(candle, x=2.5)
+    reach = scene.planar_reach(mover)
+    assert reach is not None
+    rng = np.random.default_rng(3)
+    planar = colliding = 0
+    for _ in range(400):
+        q = at(candle, *rng.uniform(-2.5, 2.5, 2), yaw=rng.uniform(-np.pi, np.pi))
+        clear = scene.planar_clear(q, reach)
+        hit = scene.collides(q)
+        assert not (clear and hit)
+        planar += clear
+        colliding += hit
+    assert planar > 100 and colliding > 10
+    assert scene.planar_clear(at(candle, x=2.5), reach)
+    assert not scene.planar_clear(at(candle, x=2.5), reach, margin=2.5)
+    assert not scene.planar_clear(at(candle, x=0.6), reach)  # the chassis circles overlap

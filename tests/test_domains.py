@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from cell.collision import CollisionChecker
-from cell.kinematics import HARDWARE_LOWER, HARDWARE_UPPER, world_T_tcp_batch
+from cell.kinematics import HARDWARE_LOWER, HARDWARE_UPPER, HOME, world_T_tcp_batch
 from cell.world import World, set_part_pose, set_robot_configuration
 from planners.domains import (
     DEFAULT_PARAMS,
@@ -17,6 +17,10 @@ from planners.domains import (
     DomainStats,
     build_domains,
     cache_key,
+    clear_of_lying_parts,
+    handoff_domain,
+    handoff_part_poses,
+    holding_configurations,
     least_torque_limit,
     operation_part_poses,
     shuffled,
@@ -238,3 +242,44 @@ def test_the_explanation_says_what_removed_the_values():
     light = DomainStats(grasps=10, unstable_grasps=2, base_samples=192, unreachable=192)
     assert not light.too_heavy and "--torque-limit" not in light.explain("x")
     assert "192 out of reach" in light.explain("x")
+
+
+@pytest.fixture(scope="module")
+def stairs2():
+    task = builtin_task("stairs-2")
+    return task, CollisionChecker(World(task))
+
+
+def test_a_robot_on_a_lying_part_is_not_clear_of_it(stairs2):
+    """Hand-checked: stairs-2's parts lie flat at (+-2.4, 0), (0, 2.4), ...; a robot standing
+    on tread1 touches it, one in the open or on riser1 (the assembly handed off, not lying)
+    does not."""
+    task, checker = stairs2
+    tread = task.part("tread1").world_T_initial.pos
+    riser = task.part("riser1").world_T_initial.pos
+    configs = np.array([np.r_[xy, 0.0, HOME] for xy in (tread[:2], (3.5, 3.5), riser[:2])])
+    assert clear_of_lying_parts(task, "riser1", configs, checker).tolist() == [False, True, True]
+    assert clear_of_lying_parts(task, "tread1", configs, checker).tolist() == [True, True, False]
+    assert clear_of_lying_parts(task, "stairs", configs, checker).tolist() == [True] * 3
+
+
+def test_a_hand_off_domain_next_to_a_lying_part_keeps_no_value_touching_it(stairs2):
+    """riser1 held 40 cm from tread1 (lying on the floor): exactly the values of the unfiltered
+    domain that touch tread1 or another lying part by an independent query are dropped."""
+    task, checker = stairs2
+    params = DomainParams(base_samples=4)
+    world_T_goal = Pose((-2.0, 0.0, 0.25)) @ task.goal["riser1"].inverse()
+    domain = handoff_domain(task, "riser1", world_T_goal, checker, params)
+    key = ("handoff", "riser1", world_T_goal.pos.tolist(), world_T_goal.quat.tolist())
+    poses = handoff_part_poses(task, "riser1", world_T_goal)
+    raw = holding_configurations(task, "riser1", poses, checker, params, key)
+    lying = {p.name: p.world_T_initial for p in task.parts if p.name != "riser1"}
+    query = IndependentQuery(task)
+    touching = [bool(query.collisions(q, lying, None)) for q in raw.configs]
+    assert 0 < sum(touching) < len(raw)
+    kept = [i for i, t in enumerate(touching) if not t]
+    np.testing.assert_array_equal(domain.configs, raw.configs[kept])
+    assert domain.labels == tuple(raw.labels[i] for i in kept)
+    assert domain.stats.lying_part_collision == sum(touching)
+    assert domain.stats.kept == len(domain)
+    assert "on a part lying on the floor" in dataclasses.replace(domain.stats, kept=0).explain("x")

@@ -77,9 +77,9 @@ def test_unknown_part_is_a_failed_step_not_a_crash(world, parking):
 
 def test_frames_every_n_steps_and_reset(world, parking):
     frames = []
-    params = ExecutionParams(frame_every=50)
+    params = ExecutionParams(frame_every=40)
     record = execute_schedule(world, Schedule(parking, ()), params, frame=frames.append)
-    assert record.physics_steps == 250  # the final 0.5 s settle at 2 ms
+    assert record.physics_steps == 200  # the final 0.5 s settle at 2.5 ms
     assert len(frames) == 5 and frames[0] is world
     for spec in world.part_specs:
         dp, _ = part_pose(world, spec.name).distance(spec.world_T_initial)

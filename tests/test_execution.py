@@ -1,20 +1,20 @@
-"""What run_task adds to planning: hand-off values off the floor's parts, and hand-off givers and
-takers that keep a gap between them."""
+"""What plan_and_schedule and run_task add to planning: the replanning hook (excluded values left
+out of the domains, a replan per move without path), and one hand-off gap per session, reused
+across replans; the hand-off rules themselves live in the domains and in Algorithm 2
+(tests/test_domains.py, tests/test_grasp_planning.py)."""
 
 import numpy as np
 import pytest
 
-from cell.kinematics import HOME
-from planners.csp import Label
-from planners.domains import Domain
-from planners.execution import (
-    HANDOFF_GAP_M,
-    CellSession,
-    ExcludingDomainCache,
-    HandoffGapChecker,
-    _gap,
-)
+from planners import execution
+from planners.csp import Variable
+from planners.domains import DomainCache, DomainParams
+from planners.execution import CellSession, ExcludingDomainCache, plan_and_schedule, run_task
+from planners.grasp_planning import HANDOFF_GAP_M, HandoffGap
+from planners.scheduling import MotionPlanningError, exclude_key_handoff, exclude_key_variable
 from scenarios.builtin import builtin_task
+from scenarios.errors import InfeasibleError
+from scenarios.poses import Pose
 
 
 @pytest.fixture(scope="module")
@@ -22,35 +22,86 @@ def session():
     return CellSession(builtin_task("stairs-2"))
 
 
-def at(x, y, yaw=0.0):
-    return np.r_[x, y, yaw, HOME]
-
-
-def test_hand_off_values_standing_on_a_lying_part_are_dropped(session, tmp_path):
+def test_excluding_cache_drops_excluded_hand_off_values_from_the_built_domain(session, tmp_path):
     task = session.task
-    tread = task.part("tread1").world_T_initial.pos
-    riser = task.part("riser1").world_T_initial.pos
-    configs = [at(*tread[:2]), at(3.5, 3.5), at(*riser[:2])]
-    labels = [Label("riser1", 0), Label("riser1", 1), Label("riser1", 2)]
-    domain = Domain(np.array(configs), labels)
+    params = DomainParams(base_samples=2)
+    frame = Pose((0.0, -2.5, 0.3)) @ task.goal["riser1"].inverse()
+    built = DomainCache(tmp_path).handoff(task, "riser1", frame, session.checker, params)
+    assert len(built) > 2
     cache = ExcludingDomainCache(directory=tmp_path)
-    keep = cache._clear_of_floor_parts(task, "riser1", domain, session.checker)
-    # on tread1 (lying): dropped; in the open: kept; on riser1, the assembly handed off: kept
-    assert keep.tolist() == [False, True, True]
-    kept = cache._filter(domain, [configs[2]], keep)
-    assert kept.labels == (labels[1],)
-    assert cache._clear_of_floor_parts(task, "riser1", domain, session.checker) is keep
+    cache.excluded.add(exclude_key_handoff("riser1", built.configs[1]))
+    cache.excluded.add(exclude_key_handoff("tread1", built.configs[2]))  # another assembly
+    cache.excluded.add(exclude_key_variable(Variable(0, "landing"), built.configs[0]))
+    d = cache.handoff(task, "riser1", frame, session.checker, params)
+    assert cache.hits == 1
+    keep = [i for i in range(len(built)) if i != 1]
+    np.testing.assert_array_equal(d.configs, built.configs[keep])
+    assert d.labels == tuple(built.labels[i] for i in keep)
 
 
-def test_hand_off_values_must_keep_a_gap_other_pairs_only_not_touch(session):
-    giver, close, apart = at(0.0, 0.0), at(0.0, 0.39), at(0.0, 0.8)
-    assert not session.checker.robots_collide(giver, close)  # 4 mm apart: not touching
-    assert _gap(session.open_fingers, close, giver) < HANDOFF_GAP_M
-    registry = {q.tobytes() for q in (giver, close, apart)}
-    checker = HandoffGapChecker(session.checker, session.open_fingers, registry)
-    assert checker.robots_collide(giver, close) and checker.robots_collide(close, giver)
-    assert not checker.robots_collide(giver, apart)
-    other = at(0.0, 0.39 + 1e-9)  # not a hand-off value: only contact counts
-    assert not checker.robots_collide(giver, other)
-    assert checker.robots_collide(giver, at(0.0, 0.2))  # overlapping: collides either way
-    assert checker.counts is session.checker.counts  # everything else is the checker's
+def test_the_session_builds_one_hand_off_gap_for_the_task(session):
+    gap = session.handoff_gap
+    assert isinstance(gap, HandoffGap) and gap.gap == HANDOFF_GAP_M
+    assert session.handoff_gap is gap and gap.task is session.task
+
+
+def test_run_task_plans_with_the_sessions_gap_and_the_plain_checker(session, monkeypatch):
+    """Every replan asks plan_task with the session's checker (no wrapper) and its gap."""
+    seen = []
+
+    def plan_task(task, checker, **kwargs):
+        seen.append((checker, kwargs["handoff_gap"], type(kwargs["cache"])))
+        raise InfeasibleError("stop here")
+
+    monkeypatch.setattr(execution, "plan_task", plan_task)
+    with pytest.raises(InfeasibleError, match="stop here"):
+        run_task(session.task, session=session)
+    assert seen == [(session.checker, session.handoff_gap, ExcludingDomainCache)]
+
+
+class _Planned:
+    """A stand-in for plan_task's result: only `plan` is read by the loop."""
+
+    def __init__(self, n):
+        self.plan = f"plan {n}"
+
+
+def test_a_move_without_path_drops_its_value_and_plans_again(session, monkeypatch):
+    """plan_and_schedule: the first schedule has no path for a move ending at a value; that
+    value is excluded from the domains of the second planning, whose schedule is returned."""
+    key = exclude_key_variable(Variable(3, "tread1"), np.zeros(8))
+    caches, schedules = [], iter(["fail", "ok"])
+
+    def plan_task(task, checker, *, cache, **kwargs):
+        caches.append(set(cache.excluded))
+        return _Planned(len(caches))
+
+    def prepare(task, plan, session, **kwargs):
+        if next(schedules) == "fail":
+            raise MotionPlanningError("no path", "lift tread1", key)
+        return "allocation", f"schedule of {plan}"
+
+    monkeypatch.setattr(execution, "plan_task", plan_task)
+    monkeypatch.setattr(execution, "prepare", prepare)
+    said = []
+    out = plan_and_schedule(session.task, session=session, progress=said.append)
+    assert caches == [set(), {key}]
+    assert out.failure is None and out.replans == 1 and out.excluded == (key,)
+    assert out.planning.plan == "plan 2" and out.schedule == "schedule of plan 2"
+    assert out.failed_moves == ("lift tread1",) and "lift tread1" in said[0]
+
+
+def test_the_same_move_failing_again_ends_with_its_name(session, monkeypatch):
+    key = exclude_key_variable(Variable(3, "tread1"), np.zeros(8))
+    monkeypatch.setattr(execution, "plan_task", lambda task, checker, **kw: _Planned(0))
+
+    def prepare(task, plan, session, **kwargs):
+        raise MotionPlanningError("no path for the lift", "lift tread1", key)
+
+    monkeypatch.setattr(execution, "prepare", prepare)
+    out = plan_and_schedule(session.task, session=session, max_replans=3)
+    assert out.failure == "no path for the lift" and out.schedule is None
+    assert out.replans == 1 and out.failed_moves == ("lift tread1",) * 2
+    run = run_task(session.task, session=session)
+    assert not run.execution.success and run.execution.failure == "no path for the lift"
+    assert run.replans == 1 and run.execution_s == 0.0 and run.schedule is None

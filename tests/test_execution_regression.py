@@ -13,7 +13,8 @@ import pytest
 
 from cell.execute import execute_schedule
 from cell.render import VideoWriter
-from cell.schedule import Fasten, Handoff, Move, Schedule
+from cell.schedule import Fasten, Handoff, Move, Release, Schedule
+from planners.allocation import Assemble, Pass, busy_profile
 from planners.csp import Variable
 from planners.domains import DomainCache, handoff_frames
 from planners.execution import (
@@ -124,6 +125,55 @@ def forced_handoff_plan(task, plan, session, cache, assembly="riser1"):
     pytest.fail(f"no hand-off pair for {assembly} at any hand-off frame")
 
 
+def operation_site_plan(task, plan, session, cache, assembly="stairs1"):
+    """The plan with the transfer of `assembly` replaced by a two-step hand-off chain at its
+    operation's site: the operation's robot of the carried grasp gives it where it stands to a
+    robot with another grasp clear of the whole team, which gives it back to that grasp."""
+    lid, link = next((i, lk) for i, lk in enumerate(plan.links) if lk.assembly == assembly)
+    team = [h for v, h in plan.values.items() if v.op == link.former]
+    giver = plan.values[Variable(link.former, "landing")]
+    target = plan.values[Variable(link.latter, assembly)]
+    frame = task.sequence[link.former].world_T_goal
+    domain = cache.handoff(task, assembly, frame, session.checker)
+    gap, collide = session.handoff_gap, session.checker.robots_collide
+    for t in range(len(domain)):
+        first = Holding(domain.labels[t], domain.configs[t])
+        if first.label == giver.label or any(collide(h.config, first.config) for h in team):
+            continue
+        for u in np.flatnonzero([lab == target.label for lab in domain.labels]):
+            last = Holding(target.label, domain.configs[u])
+            if collide(first.config, last.config) or gap.too_close(first.config, last.config):
+                continue
+            steps = (HandoffStep(giver, first), HandoffStep(first, last))
+            links = list(plan.links)
+            links[lid] = LinkState(link.former, link.latter, assembly, False, False, steps, frame)
+            return replace(plan, links=tuple(links))
+    pytest.fail(f"no hand-off chain for {assembly} at its operation's site")
+
+
+def test_the_team_holds_until_the_taker_has_it_at_an_operation_site(stairs, cache):
+    """Algorithm 2 hands off at the operation's site when its robot alone may not carry the
+    output: the team lets go only once the first taker holds it, then the chain goes on."""
+    task, session, run = stairs
+    plan = operation_site_plan(task, run.planning.plan, session, cache)
+    allocation, sched = prepare(task, plan, session)
+    step1 = next(e for e in allocation.events if isinstance(e, Assemble) and e.op == 3)
+    first = next(e for e in allocation.events if isinstance(e, Pass))
+    assert step1.team_holds and first.giver == step1.keeper
+    assert first.taker not in {m.robot for m in step1.members}
+    assert max(busy_profile(allocation)) == len(step1.members) + 1 <= task.robots
+    steps = sched.schedule.steps
+    fasten = next(k for k, s in enumerate(steps) if isinstance(s, Fasten) and "step1" in s.name)
+    swaps = [k for k, s in enumerate(steps) if isinstance(s, Handoff)]
+    team_releases = [
+        k for k, s in enumerate(steps) if isinstance(s, Release) and s.name.startswith("step1:")
+    ]
+    assert len(swaps) == 2 and len(team_releases) == 2
+    assert fasten < swaps[0] < min(team_releases) and max(team_releases) < swaps[1]
+    record = execute_schedule(session.world, sched.schedule)
+    assert_built(judge_record(task, record, sched, allocation))
+
+
 def test_plan_with_handoffs_is_built(stairs, cache):
     task, session, run = stairs
     plan = forced_handoff_plan(task, run.planning.plan, session, cache)
@@ -190,9 +240,9 @@ def test_video_of_a_short_run_reads_back(stairs, tmp_path):
     path = tmp_path / "run.mp4"
     with VideoWriter(path, fps=10) as video:
         record = run_physics(session.world, sched, None, None, video, False, 2.0, 0.5)
-    assert record.failure is None and record.physics_steps == 250
+    assert record.failure is None and record.physics_steps == 200  # 0.5 s at 2.5 ms
     frames = imageio.mimread(path)
-    # 0.5 s settle at 10 fps and speedup 2: a frame every 100 steps, two frames
+    # 0.5 s settle at 10 fps and speedup 2: a frame every 80 steps, two frames
     assert len(frames) == 2 and frames[0].shape[2] == 3
     assert not list(tmp_path.glob(".*partial*"))
 

@@ -8,19 +8,26 @@ import numpy as np
 import pytest
 
 from cell.collision import CollisionChecker
+from cell.kinematics import HOME
 from cell.world import World
+from models import YOUBOT_XML
 from planners.anytime import anytime
-from planners.csp import Variable
-from planners.domains import DEFAULT_PARAMS, DomainCache, label_torque, shuffled
+from planners.csp import Label, Variable
+from planners.domains import DEFAULT_PARAMS, Domain, DomainCache, label_torque, shuffled
 from planners.grasp_planning import (
+    HANDOFF_GAP_M,
     HandoffError,
+    HandoffGap,
+    _regrasp_at,
+    _Site,
     build_problem,
     holdings,
     plan_handoff,
     plan_task,
     verify_plan,
 )
-from planners.plan import Holding, LinkState, Plan, load_plan, save_plan, task_digest
+from planners.plan import HandoffStep, Holding, LinkState, Plan, load_plan, save_plan, task_digest
+from planners.scheduling import Clearance
 from scenarios.builtin import builtin_task
 from scenarios.errors import InputError, PlanFileError
 
@@ -269,3 +276,118 @@ def test_a_regrasp_without_a_chain_says_why_at_every_site(stairs9, tmp_path):
     assert "no grasp of 'step8' can carry it away alone" in message and "> 1 N m" in message
     assert "the former operation's site: 3 givers/" in message
     assert "--torque-limit N_M relaxes the stability check (now 1 N m)" in message
+
+
+def at(x, y, yaw=0.0):
+    return np.r_[x, y, yaw, HOME]
+
+
+@pytest.fixture(scope="module")
+def measure(stairs2):
+    """An independent open-finger distance between two robots (up to 5 cm)."""
+    task, _ = stairs2
+    clearance = Clearance(task, YOUBOT_XML, 0.05)
+
+    def distance(qa, qb) -> float:
+        clearance.place(object(), [qb], {})
+        return clearance.distance(qa)
+
+    return distance
+
+
+def test_the_hand_off_gap_is_an_open_finger_distance_memoised(stairs2, measure):
+    """Two robots side by side at y = 0 and y = 0.39 (yaw 0, arms home) do not touch but stand
+    4 mm apart; at y = 0.8 they are beyond the gap, and at x = 3 so far apart that the bounding
+    spheres answer without MuJoCo."""
+    task, checker = stairs2
+    gap = HandoffGap.for_checker(task, checker)
+    giver, close, apart = at(0.0, 0.0), at(0.0, 0.39), at(0.0, 0.8)
+    assert not checker.robots_collide(giver, close)
+    assert 0.0 < measure(giver, close) < HANDOFF_GAP_M
+    assert gap.distance(giver, close) == pytest.approx(measure(giver, close), abs=1e-9)
+    assert gap.too_close(giver, close) and gap.too_close(close, giver)
+    assert gap.queries == 1  # the reverse pair was memoised
+    assert not gap.too_close(giver, apart) and gap.distance(giver, apart) == HANDOFF_GAP_M
+    assert gap.queries == 2
+    assert gap.distance(giver, at(3.0, 0.0)) == HANDOFF_GAP_M
+    assert gap.queries == 2  # far apart: no MuJoCo query
+    assert not HandoffGap(task, gap=0.0).too_close(giver, close)
+    with pytest.raises(InputError, match="hand-off gap"):
+        HandoffGap(task, gap=-0.01)
+
+
+def _domain(*values):
+    """A hand-off domain of (label, configuration) values (the configurations need not grasp:
+    Algorithm 2 only asks giver-taker pairs)."""
+    return Domain(np.array([q for _, q in values]), [lab for lab, _ in values])
+
+
+def test_algorithm_2_keeps_the_gap_between_giver_and_taker(stairs2):
+    """Hand-checked: the giver (grasp A) at the origin, the takers (grasp B) 4 mm to its side
+    or 40 cm further out. Without the gap Algorithm 2 hands over to the first, close taker; with
+    it to the far one. With only the close taker it needs an intermediate (grasp C, 80 cm the
+    other way), which keeps the gap from both."""
+    task, checker = stairs2
+    a, b, c = Label("riser1", 0), Label("riser1", 1), Label("riser1", 2)
+    giver, close, far, other = at(0.0, 0.0), at(0.0, 0.39), at(0.0, 0.8), at(0.0, -0.8)
+    site = _Site(task.handoff, "test")
+    gap, none = HandoffGap.for_checker(task, checker), HandoffGap(task, gap=0.0)
+    domain = _domain((a, giver), (b, close), (b, far))
+    rp, steps = _regrasp_at(site, domain, {a}, b, checker, none, 3)
+    assert rp.solved and len(steps) == 1
+    np.testing.assert_array_equal(steps[0].taker.config, close)
+    rp, steps = _regrasp_at(site, domain, {a}, b, checker, gap, 3)
+    assert rp.solved and len(steps) == 1
+    np.testing.assert_array_equal(steps[0].taker.config, far)
+    assert gap.distance(steps[0].giver.config, steps[0].taker.config) >= HANDOFF_GAP_M
+    domain = _domain((a, giver), (b, close), (c, other))
+    rp, steps = _regrasp_at(site, domain, {a}, b, checker, none, 3)
+    assert rp.solved and rp.intermediate_steps == 0
+    rp, steps = _regrasp_at(site, domain, {a}, b, checker, gap, 3)
+    assert rp.solved and rp.intermediate_steps == 1
+    assert [s.taker.label for s in steps] == [c, b]
+    for step in steps:
+        assert gap.distance(step.giver.config, step.taker.config) >= HANDOFF_GAP_M
+    rp, _ = _regrasp_at(site, domain, {a}, b, checker, gap, 0)
+    assert not rp.solved
+
+
+def test_planned_hand_offs_keep_the_gap_by_an_independent_measure(stairs2, regrasp_plan, measure):
+    task, _ = stairs2
+    steps = [
+        (link, s, step)
+        for link in regrasp_plan.plan.links
+        for s, step in enumerate(link.handoffs)
+        if not (s == 0 and link.world_T_handoff == task.sequence[link.former].world_T_goal)
+    ]
+    assert steps
+    for _, _, step in steps:
+        assert measure(step.giver.config, step.taker.config) >= HANDOFF_GAP_M
+
+
+def test_verification_rejects_a_giver_and_taker_closer_than_the_gap(stairs2, regrasp_plan):
+    task, checker = stairs2
+    plan = regrasp_plan.plan
+    lid, link = next(
+        (i, lk)
+        for i, lk in enumerate(plan.links)
+        if lk.handoffs and lk.world_T_handoff != task.sequence[lk.former].world_T_goal
+    )
+
+    def with_step(giver, taker):
+        step = HandoffStep(
+            Holding(link.handoffs[0].giver.label, giver),
+            Holding(link.handoffs[-1].taker.label, taker),
+        )
+        links = list(plan.links)
+        links[lid] = dataclasses.replace(link, handoffs=(step,))
+        return verify_plan(dataclasses.replace(plan, links=tuple(links)), task, checker)
+
+    problems = with_step(at(0.0, 0.0), at(0.0, 0.39))
+    assert any("closer than the hand-off gap of 10 mm" in p for p in problems), problems
+    assert not any("giver and taker collide" in p for p in problems)
+    problems = with_step(at(0.0, 0.0), at(0.0, 0.8))
+    assert not any("hand-off gap" in p for p in problems) and problems  # only out of reach
+    problems = with_step(at(0.0, 0.0), at(0.0, 0.2))
+    assert any("giver and taker collide" in p for p in problems)
+    assert not any("hand-off gap" in p for p in problems)

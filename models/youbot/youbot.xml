@@ -25,7 +25,7 @@
   -->
   <compiler angle="radian" autolimits="true"/>
 
-  <option integrator="implicitfast" timestep="0.002"/>
+  <option integrator="implicitfast" timestep="0.0025"/>
 
   <default>
     <default class="youbot">
