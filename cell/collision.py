@@ -520,7 +520,7 @@ class MotionScene:
         self._mover_adr = mover.qpos_adr[:CONFIG_DIM]
         self._moving_ids = np.flatnonzero((self._conaffinity & 1) | held_geoms)
         self._standing_ids = np.flatnonzero((self._contype == 2) & ~plane)
-        self._standing: tuple[np.ndarray, np.ndarray] | None = None
+        self._standing: tuple[np.ndarray, np.ndarray] | None = None  # centres as x + iy, radii
 
     def _apply(self) -> None:
         """Make the shared scene world this scene's (bits, standing robots, resting parts)."""
@@ -579,7 +579,8 @@ class MotionScene:
         d, m = self._world.data, self._world.model
         if self._standing is None:
             ids = self._standing_ids
-            self._standing = (d.geom_xpos[ids, :2].copy(), m.geom_rbound[ids].copy())
+            xy = d.geom_xpos[ids, :2]
+            self._standing = (xy[:, 0] + 1j * xy[:, 1], m.geom_rbound[ids].copy())
         ids = self._moving_ids
         off = d.geom_xpos[ids, :2] - np.asarray(q[:2], dtype=float)
         return float(np.max(np.hypot(off[:, 0], off[:, 1]) + m.geom_rbound[ids]))
@@ -591,12 +592,11 @@ class MotionScene:
         not necessary; no MuJoCo query)."""
         if self._standing is None:
             return False
-        xy, radius = self._standing
+        centres, radius = self._standing
         if len(radius) == 0:
             return True
-        dx, dy = xy[:, 0] - q[0], xy[:, 1] - q[1]
-        limit = radius + (reach + margin)
-        return bool(np.all(dx * dx + dy * dy > limit * limit))
+        gaps = np.abs(centres - complex(q[0], q[1])) - radius
+        return bool(gaps.min() > reach + margin)
 
     def explain(self, q) -> tuple[tuple[str, str], ...]:
         """The counted contacts at q as geom-name pairs."""

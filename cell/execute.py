@@ -136,13 +136,12 @@ class _Runner:
             self.joint_of_pair[frozenset((self.names[a], self.names[b]))] = eq
         self.max_steps = int(params.max_sim_s / m.opt.timestep)
         self.part_body = np.array([p.body_id for p in world.parts], dtype=int)
-        self.arm_dofs = [np.asarray(r.dof_adr[3:CONFIG_DIM], dtype=int) for r in world.robots]
         self.mass = m.body_mass[self.part_body].copy()
         self.weight = -m.opt.gravity * self.mass[:, None]
         self.payload: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] = []
-        self._payload_dofs: list[int] = []
         self.gripper = [r.arm_link_5 for r in world.robots]
-        self._jacp = np.zeros((3, m.nv))
+        self._no_torque = np.zeros(3)
+        self.held = np.zeros(len(world.parts), bool)
         self.d.qfrc_applied[:] = 0.0
         self.leads = _leads(m, world.robots[0]) if params.feedforward else [(0.0, slice(None))]
 
@@ -225,19 +224,19 @@ class _Runner:
                 share = self.weight[members].sum(axis=0) / len(robots)
                 payload.append((i, self.part_body[members], mass / mass.sum(), share))
         self.payload = payload
-        self._payload_dofs = sorted({i for i, *_ in payload})
+        self.held = self._held_parts()
 
     def _compensate_payload(self) -> None:
-        """Joint torques holding each carried group's weight: one Jacobian per holder, at the
-        group's centre of mass (a point Jacobian is affine in the point, so the sum over the
-        members' centres equals the total weight at their centre of mass)."""
-        d, m, jacp = self.d, self.m, self._jacp
-        for i in self._payload_dofs:
-            d.qfrc_applied[self.arm_dofs[i]] = 0.0
+        """Joint torques holding each carried group's weight: J^T f of each holder's gripper
+        at the group's centre of mass (a point Jacobian is affine in the point, so the sum over
+        the members' centres equals the total weight at their centre of mass). Only the
+        holder's own chain gets torques, and its base joints (horizontal slides, a vertical
+        hinge) none from a vertical force: the arm joints alone hold the weight."""
+        d, m = self.d, self.m
+        d.qfrc_applied[:] = 0.0
         for i, bodies, fractions, share in self.payload:
-            dofs = self.arm_dofs[i]
-            mujoco.mj_jac(m, d, jacp, None, fractions @ d.xipos[bodies], self.gripper[i])
-            d.qfrc_applied[dofs] += share @ jacp[:, dofs]
+            com = fractions @ d.xipos[bodies]
+            mujoco.mj_applyFT(m, d, share, self._no_torque, com, self.gripper[i], d.qfrc_applied)
 
     def _contacts(self) -> None:
         d = self.d
@@ -279,7 +278,7 @@ class _Runner:
             return
         d = self.d
         z = d.qpos[self.part_qadr + 2]
-        held = self._held_parts()
+        held = self.held
         self.ref_z[held] = z[held]
         on_floor = np.zeros(len(self.names), bool)
         if d.ncon:

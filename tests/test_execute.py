@@ -100,14 +100,18 @@ def test_payload_torques_from_one_jacobian_equal_the_sum_over_parts(world, parki
     runner.grasp(0, "riser1")  # both welded to robot 0's gripper: one group of two
     mujoco.mj_forward(m, d)
     runner._compensate_payload()
-    got = d.qfrc_applied[runner.arm_dofs[0]].copy()
+    arm = np.asarray(world.robots[0].dof_adr[3:8])
+    got = d.qfrc_applied[arm].copy()
     want = np.zeros(5)
     jac = np.zeros((3, m.nv))
     for name in ("landing", "riser1"):
         body = world.part(name).body_id
         mujoco.mj_jac(m, d, jac, None, d.xipos[body], world.robots[0].arm_link_5)
         weight = -m.opt.gravity * m.body_mass[body]
-        want += jac[:, runner.arm_dofs[0]].T @ weight
+        want += jac[:, arm].T @ weight
     assert np.linalg.norm(want) > 1e-3  # the parts lie metres away: a real lever
     np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+    others = np.ones(m.nv, bool)
+    others[arm] = False  # the base's slides and vertical hinge, the other robots, the parts
+    np.testing.assert_allclose(d.qfrc_applied[others], 0.0, atol=1e-12)
     reset_world(world, parking)
