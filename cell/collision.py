@@ -283,10 +283,12 @@ class CollisionChecker:
         others=(),
         world_T_parts: Mapping[str, Pose] | None = None,
         held: Mapping[str, Pose] | None = None,
+        margin: float = 0.0,
     ) -> MotionScene:
         """A validity query for one moving robot: `others` are the standing robots'
         configurations, `world_T_parts` the resting parts, `held` maps each carried part to its
-        pose in the TCP frame (tcp_T_part). Parts in neither are out of the way."""
+        pose in the TCP frame (tcp_T_part). Parts in neither are out of the way. With `margin`
+        (m) the scene also measures the mover's clearance from standing things up to it."""
         others = list(others)
         robots = max(len(self._world_spec.robots), len(others) + 1)
         if self._scene is None or len(self._scene.robots) < robots:
@@ -299,7 +301,7 @@ class CollisionChecker:
                 robot_xml=spec.robot_xml,
                 cell_size=spec.cell_size,
             )
-        return MotionScene(self, self._scene, others, world_T_parts or {}, held or {})
+        return MotionScene(self, self._scene, others, world_T_parts or {}, held or {}, margin)
 
     # -- robot against robot -------------------------------------------------------------------
 
@@ -464,10 +466,14 @@ class MotionScene:
     planner. Scene world bits: the mover's geoms 1/7 (itself, everything, held parts), standing
     robots, the floor and resting parts 2/0 (the mover and held parts only), held parts 4/2 (the
     mover and standing things, not each other). Filtered: the mover's fingers against held parts,
-    the mover's base geoms against the floor plane.
+    the mover's base geoms against the floor plane. With a margin the mover's geoms carry it, so
+    MuJoCo also reports the pairs closer than the margin, with their distance: `clearance`
+    answers contact and room from standing robots and resting parts in one query.
     """
 
-    def __init__(self, checker: CollisionChecker, world: World, others, world_T_parts, held):
+    def __init__(
+        self, checker: CollisionChecker, world: World, others, world_T_parts, held, margin=0.0
+    ):
         self._checker, self._world = checker, world
         m = world.model
         mover = world.robots[0]
@@ -520,6 +526,20 @@ class MotionScene:
         self._mover_adr = mover.qpos_adr[:CONFIG_DIM]
         self._moving_ids = np.flatnonzero((self._conaffinity & 1) | held_geoms)
         self._standing_ids = np.flatnonzero((self._contype == 2) & ~plane)
+        if not (isinstance(margin, int | float) and math.isfinite(margin) and margin >= 0):
+            raise InputError(f"margin must be a number of m >= 0, got {margin!r}")
+        self.margin = float(margin)
+        self._geom_margin = np.zeros(n)
+        self._geom_margin[mover.geom_ids] = self.margin
+        self._body_margin = np.zeros(m.nbody)
+        self._body_margin[np.asarray(mover.body_ids)] = self.margin
+        standing = np.zeros(n, bool)
+        standing[self._standing_ids] = True
+        standing[world.floor_geom_ids] = False
+        robot = np.zeros(n, bool)
+        robot[mover.geom_ids] = True
+        room = np.outer(robot, standing)
+        self._room = _readonly(room | room.T)
         self._standing: tuple[np.ndarray, np.ndarray] | None = None  # centres as x + iy, radii
 
     def _apply(self) -> None:
@@ -527,6 +547,8 @@ class MotionScene:
         w, m = self._world, self._world.model
         m.geom_contype[:] = self._contype
         m.geom_conaffinity[:] = self._conaffinity
+        m.geom_margin[:] = self._geom_margin
+        m.body_margin[:] = self._body_margin
         _refresh_body_bits(m)
         qpos = w.data.qpos
         for j, robot in enumerate(w.robots[1:], start=1):
@@ -560,12 +582,29 @@ class MotionScene:
             mujoco.mj_kinematics(m, d)
         mujoco.mj_collision(m, d)
         pairs = d.contact.geom[: d.ncon]
-        return pairs[~self._ignored[pairs[:, 0], pairs[:, 1]]]
+        kept = ~self._ignored[pairs[:, 0], pairs[:, 1]]
+        return pairs[kept], d.contact.dist[: d.ncon][kept]
+
+    def _touching(self, q) -> np.ndarray:
+        pairs, dist = self._contacts(q)
+        return pairs[dist < 0.0] if self.margin > 0 else pairs
 
     def collides(self, q) -> bool:
         """Whether the mover at q (its held parts following the gripper) touches anything."""
         self._checker.counts["motion"] += 1
-        return len(self._contacts(q)) > 0
+        return len(self._touching(q)) > 0
+
+    def clearance(self, q) -> float:
+        """-1 when the mover at q touches anything, else its robot's distance (m) from the
+        nearest standing robot or resting part, capped at the scene's margin (one query)."""
+        self._checker.counts["motion"] += 1
+        pairs, dist = self._contacts(q)
+        if self.margin > 0:
+            if np.any(dist < 0.0):
+                return -1.0
+            near = dist[self._room[pairs[:, 0], pairs[:, 1]]]
+            return float(min(self.margin, near.min())) if near.size else self.margin
+        return -1.0 if len(pairs) else 0.0
 
     def planar_reach(self, q) -> float | None:
         """The radius about q's base axis, seen from above, that holds the mover and its held
@@ -601,7 +640,7 @@ class MotionScene:
     def explain(self, q) -> tuple[tuple[str, str], ...]:
         """The counted contacts at q as geom-name pairs."""
         m = self._world.model
-        return tuple((_geom_name(m, a), _geom_name(m, b)) for a, b in self._contacts(q))
+        return tuple((_geom_name(m, a), _geom_name(m, b)) for a, b in self._touching(q))
 
 
 def _geom_name(m: mujoco.MjModel, g: int) -> str:

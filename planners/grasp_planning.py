@@ -33,6 +33,7 @@ from cell.collision import RobotBounds, robot_bounds
 from cell.kinematics import world_T_tcp
 from models import YOUBOT_XML
 from planners.anytime import anytime
+from planners.clearance import Clearance
 from planners.csp import GraspCSP, GraspPlan, GraspProblem, Stop, Variable
 from planners.domains import (
     DEFAULT_PARAMS,
@@ -59,7 +60,7 @@ configuration within millimetres, and a weld seats the assembly in the taker's g
 
 class HandoffGap:
     """How far apart a hand-off's giver and taker stand, fingers open: a MuJoCo distance query
-    (planners.scheduling.Clearance with margin `gap`) behind a bounding-sphere pre-check,
+    (planners.clearance.Clearance with margin `gap`) behind a bounding-sphere pre-check,
     memoised per pair; built once per task, its world compiled on first use.
 
     Algorithm 2 itself asks only that giver and taker do not touch. Two grippers on
@@ -86,8 +87,6 @@ class HandoffGap:
 
     def _world(self):
         if self._clearance is None:
-            from planners.scheduling import Clearance  # OMPL and motion: only when asked
-
             self._clearance = Clearance(self.task, self.robot_xml, self.gap)
             self._bounds = robot_bounds(self._clearance.world, 0)
         return self._clearance
@@ -232,7 +231,9 @@ def plan_task(
         links.append(LinkState(former, latter, assembly, imposed, transfer, steps, frame))
     regrasp_s = time.perf_counter() - t1
 
-    plan = Plan(task.name, task_digest(task), planner, seed, values, tuple(links))
+    plan = Plan(
+        task.name, task_digest(task), planner, seed, values, tuple(links), params.torque_limit
+    )
     return PlanningResult(
         plan=plan,
         grasp_plan=grasp_plan,

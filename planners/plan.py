@@ -81,6 +81,8 @@ class Plan:
     seed: int
     values: Mapping[Variable, Holding]
     links: tuple[LinkState, ...]
+    torque_limit_n_m: float | None = None
+    """The stability check's limit the plan was made with (None: not recorded, older files)."""
 
     @property
     def regrasps(self) -> int:
@@ -97,6 +99,7 @@ class Plan:
             "task_sha256": self.digest,
             "planner": self.planner,
             "seed": self.seed,
+            "torque_limit_n_m": self.torque_limit_n_m,
             "regrasps": self.regrasps,
             "handoffs": self.handoffs,
             "variables": [
@@ -124,6 +127,14 @@ class Plan:
                 for link in self.links
             ],
         }
+
+
+def _limit(value) -> float | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
+        raise ValueError(f"torque_limit_n_m must be a positive number or null, got {value!r}")
+    return float(value)
 
 
 def save_plan(plan: Plan, path: str | os.PathLike) -> None:
@@ -171,6 +182,7 @@ def plan_from_json(data, task: Task, where: str = "<plan>") -> Plan:
             int(data["seed"]),
             values,
             links,
+            _limit(data.get("torque_limit_n_m")),
         )
     except PlanFileError:
         raise

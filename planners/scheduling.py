@@ -38,7 +38,6 @@ import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-import mujoco
 import numpy as np
 
 from cell.collision import CollisionChecker
@@ -50,9 +49,10 @@ from cell.kinematics import (
     ik_for_base,
     world_T_tcp,
 )
-from cell.schedule import Fasten, Grasp, Handoff, Move, Parallel, Release, Schedule
-from cell.world import CONFIG_DIM, World, joined_pairs, parking_configurations
+from cell.schedule import Fasten, Grasp, Handoff, Move, Release, Schedule
+from cell.world import joined_pairs, parking_configurations
 from planners.allocation import Allocation, Assemble, Pass, Pick
+from planners.clearance import Clearance
 from planners.csp import Variable
 from planners.motion import (
     MotionBounds,
@@ -62,6 +62,7 @@ from planners.motion import (
     time_parameterize,
     wrap_angle,
 )
+from planners.parallel import ParallelPacker
 from planners.validity import MoverValidity
 from scenarios.errors import InfeasibleError
 from scenarios.poses import Pose
@@ -184,68 +185,6 @@ def exclude_key_handoff(assembly: str, config) -> ExcludeKey:
     return ("handoff", assembly, tuple(np.round(np.asarray(config, dtype=float), 9)))
 
 
-class Clearance:
-    """How close a robot at q comes to the standing robots and the resting parts.
-
-    A world of K robots and the parts (no floor) where robot 0 is the mover with geom margin
-    `margin` and bits that pair it with the others and the parts only, so MuJoCo reports every
-    pair of geoms closer than the margin with its distance. Physics tracks a path within a few
-    millimetres, so paths keep room (see `Scheduler._validity`). Fingers are open, as in the
-    motion scenes."""
-
-    def __init__(self, task: Task, robot_xml, margin: float):
-        self.world = World(task.parts, robots=max(2, task.robots), floor=False, robot_xml=robot_xml)
-        m = self.world.model
-        m.geom_contype[:] = 0
-        m.geom_conaffinity[:] = 0
-        mover = self.world.robots[0]
-        ids = np.asarray(mover.geom_ids)
-        m.geom_contype[ids], m.geom_conaffinity[ids] = 1, 2
-        m.geom_margin[ids] = margin
-        m.body_margin[np.asarray(mover.body_ids)] = margin  # the broadphase reads body margins
-        obstacles = [np.asarray(r.geom_ids) for r in self.world.robots[1:]]
-        obstacles += [np.asarray(p.geom_ids) for p in self.world.parts]
-        for ids in obstacles:
-            m.geom_contype[ids], m.geom_conaffinity[ids] = 2, 1
-        m.body_contype[:] = 0
-        m.body_conaffinity[:] = 0
-        np.bitwise_or.at(m.body_contype, m.geom_bodyid, m.geom_contype)
-        np.bitwise_or.at(m.body_conaffinity, m.geom_bodyid, m.geom_conaffinity)
-        self.margin = margin
-        self.adr = [np.asarray(r.qpos_adr[:CONFIG_DIM]) for r in self.world.robots]
-        self.owner = None
-        self._far = [np.r_[1000.0 + 10.0 * j, 1000.0, 0.0, HOME] for j in range(len(self.adr))]
-        self._away = [
-            np.array([5.0 * k, 0.0, 50.0, 1, 0, 0, 0]) for k in range(len(self.world.parts))
-        ]
-
-    def place(self, owner, others, world_T_parts: Mapping[str, Pose]) -> None:
-        """The standing robots' configurations and the parts' poses (others far away)."""
-        if self.owner is owner:
-            return
-        qpos = self.world.data.qpos
-        for j in range(1, len(self.adr)):
-            qpos[self.adr[j]] = others[j - 1] if j <= len(others) else self._far[j]
-        for k, p in enumerate(self.world.parts):
-            pose = world_T_parts.get(p.name)
-            if pose is None:
-                qpos[p.qpos_adr : p.qpos_adr + 7] = self._away[k]
-            else:
-                qpos[p.qpos_adr : p.qpos_adr + 3] = pose.pos
-                qpos[p.qpos_adr + 3 : p.qpos_adr + 7] = pose.quat
-        self.owner = owner
-
-    def distance(self, q) -> float:
-        """The smallest distance to an obstacle, capped at the margin."""
-        d = self.world.data
-        d.qpos[self.adr[0]] = q
-        mujoco.mj_kinematics(self.world.model, d)
-        mujoco.mj_collision(self.world.model, d)
-        if d.ncon == 0:
-            return self.margin
-        return float(min(self.margin, d.contact.dist[: d.ncon].min()))
-
-
 class _Cell:
     """The symbolic state: configurations, grips, held parts (tcp_T_part), resting parts."""
 
@@ -333,25 +272,22 @@ class Scheduler:
         others = [cell.q[j] for j in range(len(cell.q)) if j != robot]
         poses = {n: p for n, p in cell.part_poses(exclude_robot=robot).items() if n not in ignore}
         held = cell.held.get(robot, {})
-        scene = self.checker.motion_scene(others, poses, held)
         if self.clearance is None or not ends:
-            valid = MoverValidity(scene)
+            valid = MoverValidity(self.checker.motion_scene(others, poses, held))
         else:
-            clearance = self.clearance
-            owner = object()
-            clearance.place(owner, others, poses)
+            far = self.p.clearance_m
+            scene = self.checker.motion_scene(others, poses, held, margin=far)
             near = self.p.near_end_m**2
             ends_xy = [np.asarray(e[:2], dtype=float) for e in ends]
-            at_ends = min(clearance.distance(e) for e in ends)
+            at_ends = min(scene.clearance(e) for e in ends)
             near_c = max(0.0, min(self.p.near_clearance_m, at_ends - 0.001))
-            far_c = max(near_c, self.p.clearance_m - 1e-9)
+            far_c = max(near_c, far - 1e-9)
 
-            def room(q) -> bool:
-                clearance.place(owner, others, poses)
+            def need(q) -> float:
                 d2 = min(float((q[0] - e[0]) ** 2 + (q[1] - e[1]) ** 2) for e in ends_xy)
-                return clearance.distance(q) >= (near_c if d2 < near else far_c)
+                return near_c if d2 < near else far_c
 
-            valid = MoverValidity(scene, room, far_c)
+            valid = MoverValidity(scene, need)
         for q in ends:
             valid.fix_arm(q)
         return valid
@@ -1145,144 +1081,6 @@ class Scheduler:
         schedule = Schedule(self.parking, tuple(steps))
         elapsed = time.perf_counter() - clock
         return ScheduleResult(schedule, tuple(self.stats), elapsed, tuple(self.waits))
-
-
-def _delayed(path: TimedPath, delay: float) -> TimedPath:
-    """The path started `delay` seconds later, the robot holding its start until then."""
-    if delay <= 0.0:
-        return path
-    times = np.concatenate([[0.0], delay + np.asarray(path.times)])
-    configs = np.concatenate([np.asarray(path.configs)[:1], path.configs])
-    return TimedPath(times, configs)
-
-
-def _sampled(path: TimedPath, times: np.ndarray) -> np.ndarray:
-    """Configurations of the path at `times` (clamped to its span), one row per time."""
-    t = np.clip(times, 0.0, path.duration)
-    configs = np.asarray(path.configs)
-    return np.stack([np.interp(t, path.times, configs[:, i]) for i in range(CONFIG_DIM)], axis=1)
-
-
-class ParallelPacker:
-    """Runs consecutive moves of different robots at the same time where that is safe.
-
-    Every move is planned with the other robots standing still. A move joins the group of
-    moves before it (a `Parallel`, started together, each move maybe delayed by a fraction of
-    the group's span) when, at every instant of `parallel_dt_s` while it moves and a member has
-    not yet arrived, the two robots and what they carry stay `clearance_m` apart. Instants
-    where it has not started are the planned situation (the member moving, it standing at its
-    start), as are instants after the member arrived (it moving, the member at its end).
-    Robot bounding spheres, grown by what a robot carries, skip the instants far apart; the
-    rest are measured with MuJoCo (`Clearance`, both ways round; carried parts of both are
-    compared by their bounding spheres).
-    """
-
-    def __init__(self, task: Task, checker: CollisionChecker, clearance: Clearance, params):
-        self.task, self.checker, self.clearance, self.p = task, checker, clearance, params
-        self.margin = float(clearance.margin) - 1e-9
-        self.radius = {
-            p.name: max(
-                float(np.linalg.norm(g.part_T_geom.pos) + np.linalg.norm(g.size)) for g in p.geoms
-            )
-            for p in task.parts
-        }
-        self.spheres = np.asarray(checker.bounds.spheres, dtype=float)
-
-    def pack(self, steps, carried: Mapping[int, Mapping[str, Pose]]) -> list:
-        """The steps with runs of compatible consecutive moves merged into `Parallel` steps;
-        `carried[k]` is what the robot of move step k holds (tcp_T_part)."""
-        out: list = []
-        group: list[tuple[Move, float, Mapping[str, Pose]]] = []
-
-        def flush():
-            if len(group) == 1:
-                out.append(group[0][0])
-            elif group:
-                moves = tuple(replace_path(m, _delayed(m.path, d)) for m, d, _ in group)
-                out.append(Parallel(moves, " | ".join(m.name for m in moves)))
-            group.clear()
-
-        for k, step in enumerate(steps):
-            if not isinstance(step, Move):
-                flush()
-                out.append(step)
-                continue
-            held = carried.get(k, {})
-            delay = self._delay(group, step, held) if group else None
-            if delay is None:
-                flush()
-                delay = 0.0
-            group.append((step, delay, held))
-        flush()
-        return out
-
-    def _delay(self, group, move: Move, held) -> float | None:
-        """The smallest candidate delay at which `move` may join `group`, or None."""
-        if any(m.robot == move.robot for m, _, _ in group):
-            return None
-        span = max(d + m.path.duration + m.settle_s for m, d, _ in group)
-        for f in self.p.parallel_delays:
-            delay = f * span
-            if all(self._compatible(m, d, h, move, delay, held) for m, d, h in group):
-                return delay
-        return None
-
-    def _compatible(self, a: Move, da: float, held_a, b: Move, db: float, held_b) -> bool:
-        """Whether b, started at db, keeps clear of a (started at da) while both may move."""
-        end = da + a.path.duration
-        if db >= end:
-            return True
-        times = np.arange(
-            db + self.p.parallel_dt_s, end + self.p.parallel_dt_s, self.p.parallel_dt_s
-        )
-        qa = _sampled(a.path, times - da)
-        qb = _sampled(b.path, times - db)
-        near = self._maybe_near(qa, held_a, qb, held_b)
-        return all(self._clear(qa[i], held_a, qb[i], held_b) for i in np.flatnonzero(near))
-
-    def _grown(self, q: np.ndarray, held) -> np.ndarray:
-        """Bounding spheres (times x spheres x 4) of a robot at configurations q, the arm's
-        grown by the reach of what it carries."""
-        sph = self.spheres.copy()
-        if held:
-            sph[1:, 3] += max(
-                float(np.linalg.norm(t.pos)) + self.radius[n] for n, t in held.items()
-            )
-        c, s = np.cos(q[:, 2])[:, None], np.sin(q[:, 2])[:, None]
-        x = q[:, :1] + c * sph[None, :, 0] - s * sph[None, :, 1]
-        y = q[:, 1:2] + s * sph[None, :, 0] + c * sph[None, :, 1]
-        z = np.broadcast_to(sph[None, :, 2], x.shape)
-        r = np.broadcast_to(sph[None, :, 3], x.shape)
-        return np.stack([x, y, z, r], axis=2)
-
-    def _maybe_near(self, qa, held_a, qb, held_b) -> np.ndarray:
-        sa, sb = self._grown(qa, held_a), self._grown(qb, held_b)
-        gap = (
-            np.linalg.norm(sa[:, :, None, :3] - sb[:, None, :, :3], axis=3)
-            - sa[:, :, None, 3]
-            - sb[:, None, :, 3]
-        )
-        return gap.min(axis=(1, 2)) < self.margin
-
-    def _clear(self, qa, held_a, qb, held_b) -> bool:
-        poses_a = {n: world_T_tcp(qa) @ t for n, t in held_a.items()}
-        poses_b = {n: world_T_tcp(qb) @ t for n, t in held_b.items()}
-        for na, pa in poses_a.items():
-            for nb, pb in poses_b.items():
-                gap = np.linalg.norm(pa.pos - pb.pos) - self.radius[na] - self.radius[nb]
-                if gap < self.margin:
-                    return False
-        c = self.clearance
-        for q, other, poses in ((qa, qb, poses_b), (qb, qa, poses_a)):
-            c.place(object(), [other], poses)
-            if c.distance(q) < self.margin:
-                return False
-        return True
-
-
-def replace_path(move: Move, path: TimedPath) -> Move:
-    """The move with another path."""
-    return Move(move.robot, path, move.name, move.settle_s)
 
 
 def build_schedule(

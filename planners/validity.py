@@ -5,7 +5,8 @@ base move's configurations stand far from everything: when q's arm is that of a 
 already seen free (`fix_arm`), planar motion keeps the mover's contacts with itself, its held
 parts and the floor plane unchanged, so a bounding-circle test against the standing robots and
 resting parts (`cell.collision.MotionScene.planar_clear`) answers "free" without MuJoCo. Every
-other query goes to MuJoCo, then to the optional room test (clearance from standing things).
+other query is one MuJoCo query answering both contact and, with a room requirement, the room
+kept from standing things (`MotionScene.clearance`, the scene built with that margin).
 """
 
 from __future__ import annotations
@@ -16,26 +17,15 @@ import numpy as np
 
 from cell.collision import MotionScene
 
-PLANAR_PAD_M = 0.02
-"""Added to the room test's clearance in the planar answer: the room test measures the robot
-with its fingers as its own model holds them, up to 11.5 mm from where the scene has them."""
-
 
 class MoverValidity:
-    """q -> whether the mover is valid at q: no contact in `scene` and, with `room`, room(q).
+    """q -> whether the mover is valid at q: no contact in `scene` and, with `need`, at least
+    need(q) metres from every standing robot and resting part (at most the scene's margin,
+    which a planar answer keeps)."""
 
-    `margin` is the largest clearance `room` asks for (0 without it): a planar answer keeps
-    that much more `PLANAR_PAD_M` from every standing thing.
-    """
-
-    def __init__(
-        self,
-        scene: MotionScene,
-        room: Callable[[np.ndarray], bool] | None = None,
-        margin: float = 0.0,
-    ):
-        self.scene, self.room = scene, room
-        self.margin = float(margin) + (PLANAR_PAD_M if room is not None else 0.0)
+    def __init__(self, scene: MotionScene, need: Callable[[np.ndarray], float] | None = None):
+        self.scene, self.need = scene, need
+        self.margin = scene.margin if need is not None else 0.0
         self._reach: dict[bytes, float | None] = {}
         self.planar = 0
 
@@ -53,6 +43,7 @@ class MoverValidity:
             if reach is not None and self.scene.planar_clear(q, reach, self.margin):
                 self.planar += 1
                 return True
-        if self.scene.collides(q):
-            return False
-        return self.room is None or self.room(q)
+        if self.need is None:
+            return not self.scene.collides(q)
+        room = self.scene.clearance(q)
+        return room >= 0.0 and room >= self.need(q)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from planners.grasp_planning import PlanningResult, domain_size_report
 from planners.plan import Plan
+from scenarios.grasps import GRIPPER_TORQUE_LIMIT
 from scenarios.task import Task
 
 
@@ -35,6 +36,10 @@ def plan_report(task: Task, plan: Plan, *, total_s: float) -> dict:
         "profile": [],
         "collision_checks": 0,
         "video": None,
+        "torque_limit_n_m": plan.torque_limit_n_m,
+        "stability_relaxed": None
+        if plan.torque_limit_n_m is None
+        else plan.torque_limit_n_m > GRIPPER_TORQUE_LIMIT,
     }
 
 

@@ -1,10 +1,18 @@
-"""Shared fixtures: small composed worlds and a collision checker, built once per session."""
+"""Shared fixtures: small composed worlds, a collision checker and a stairs-2 schedule, built once
+per session."""
 
 import numpy as np
 import pytest
 
 from cell.collision import CollisionChecker
+from cell.schedule import Parallel
 from cell.world import World
+from planners.allocation import allocate
+from planners.domains import DomainCache
+from planners.execution import CellSession
+from planners.grasp_planning import plan_task
+from planners.scheduling import build_schedule
+from scenarios.builtin import builtin_task
 from scenarios.poses import Pose
 from scenarios.task import Geom, Part
 
@@ -41,3 +49,26 @@ def checker(world1) -> CollisionChecker:
 @pytest.fixture
 def candle() -> np.ndarray:
     return CANDLE.copy()
+
+
+@pytest.fixture(scope="session")
+def planned(tmp_path_factory):
+    """A stairs-2 plan and its schedule (no physics); domains shared with the regressions."""
+    task = builtin_task("stairs-2")
+    session = CellSession(task)
+    directory = tmp_path_factory.getbasetemp() / "execution-domains"
+    directory.mkdir(exist_ok=True)
+    cache = DomainCache(directory)
+    result = plan_task(task, session.checker, seed=0, patience=1.0, time_limit=30.0, cache=cache)
+    plan = result.plan
+    allocation = allocate(task, plan)
+    sched = build_schedule(task, allocation, session.checker, seed=0)
+    return task, session, plan, allocation, sched
+
+
+def flat(steps):
+    """The steps with every Parallel replaced by its moves (in order)."""
+    out = []
+    for s in steps:
+        out.extend(s.moves if isinstance(s, Parallel) else (s,))
+    return out

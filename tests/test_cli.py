@@ -158,6 +158,7 @@ def test_execute_replays_a_saved_plan_and_reports(tmp_path, capsys):
     assert execution["max_angle_error_deg"] <= 2.0
     assert execution["dropped_parts"] == 0 and execution["robot_contacts"] == 0
     assert execution["steps"] > 0
+    assert (rep["torque_limit_n_m"], rep["stability_relaxed"]) == (1.0, False)
 
 
 def test_execute_refuses_a_plan_for_another_task(tmp_path, capsys):

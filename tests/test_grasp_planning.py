@@ -12,6 +12,7 @@ from cell.kinematics import HOME
 from cell.world import World
 from models import YOUBOT_XML
 from planners.anytime import anytime
+from planners.clearance import Clearance
 from planners.csp import Label, Variable
 from planners.domains import DEFAULT_PARAMS, Domain, DomainCache, label_torque, shuffled
 from planners.grasp_planning import (
@@ -27,7 +28,6 @@ from planners.grasp_planning import (
     verify_plan,
 )
 from planners.plan import HandoffStep, Holding, LinkState, Plan, load_plan, save_plan, task_digest
-from planners.scheduling import Clearance
 from scenarios.builtin import builtin_task
 from scenarios.errors import InputError, PlanFileError
 
@@ -107,6 +107,11 @@ def test_plan_file_round_trip(stairs2, regrasp_plan, tmp_path):
         np.testing.assert_array_equal(h.config, regrasp_plan.plan.values[v].config)
     assert loaded.links == tuple(loaded.links) and len(loaded.links) == len(regrasp_plan.plan.links)
     assert loaded.to_json() == regrasp_plan.plan.to_json()
+    assert loaded.torque_limit_n_m == DEFAULT_PARAMS.torque_limit == 1.0
+    older = regrasp_plan.plan.to_json()
+    del older["torque_limit_n_m"]  # files of earlier versions did not record it
+    path.write_text(json.dumps(older))
+    assert load_plan(path, task).torque_limit_n_m is None
 
 
 def test_a_plan_for_another_task_is_refused(regrasp_plan, tmp_path):
@@ -126,6 +131,8 @@ def test_a_plan_for_another_task_is_refused(regrasp_plan, tmp_path):
         lambda d: d["variables"][0].update(grasp=10_000),
         lambda d: d["links"].pop(),
         lambda d: d.update(format="other"),
+        lambda d: d.update(torque_limit_n_m=-1.0),
+        lambda d: d.update(torque_limit_n_m="heavy"),
     ],
 )
 def test_a_broken_plan_file_is_refused_with_a_message(stairs2, regrasp_plan, tmp_path, mutate):

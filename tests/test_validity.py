@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from planners.validity import PLANAR_PAD_M, MoverValidity
+from planners.validity import MoverValidity
 from scenarios.poses import Pose
 from tests.conftest import CANDLE
 
@@ -39,14 +39,29 @@ def test_another_arm_or_a_colliding_reference_gets_no_planar_answer(checker):
     assert valid(other_arm) and valid.planar == 0
 
 
-def test_planar_answers_keep_the_rooms_margin(checker):
-    """The room test refuses everything: every True is planar, and only beyond the margin."""
-    scene = scene_with_a_standing_robot(checker)
-    valid = MoverValidity(scene, room=lambda q: False, margin=0.5)
+def test_planar_answers_keep_the_scenes_margin(checker):
+    """A need beyond the margin refuses every MuJoCo answer: every True is planar, and only
+    beyond the margin."""
+    parts = {"plate": Pose([0.0, 1.0, 0.05])}
+    scene = checker.motion_scene(others=[at(0.0)], world_T_parts=parts, margin=0.5)
+    valid = MoverValidity(scene, need=lambda q: 1.0)
     valid.fix_arm(at(2.5))
     reach = scene.planar_reach(at(2.5))
     # Along +x the nearest standing geom is the robot's own chassis (bounding circle 0.3408 m).
-    edge = reach + 0.3408 + 0.5 + PLANAR_PAD_M
+    edge = reach + 0.3408 + 0.5
     assert not valid(at(edge - 0.05))
     assert valid(at(edge + 0.05))
     assert valid.planar == 1
+
+
+def test_room_is_measured_in_the_same_query(checker):
+    """Along +x from a standing robot the clearance grows with the distance; the need decides."""
+    scene = checker.motion_scene(others=[at(0.0)], margin=0.05)
+    assert scene.clearance(at(0.3)) == -1.0  # the chassis overlap
+    gaps = [scene.clearance(at(x)) for x in (0.6, 0.62, 0.64, 0.7, 2.0)]
+    assert all(0.0 <= g <= 0.05 for g in gaps)
+    assert gaps == sorted(gaps) and gaps[-1] == 0.05 and gaps[0] < 0.05
+    x = 0.6 + 0.01 * next(k for k in range(100) if scene.clearance(at(0.6 + 0.01 * k)) >= 0.03)
+    assert not MoverValidity(scene, need=lambda q: 0.03)(at(x - 0.01))
+    assert MoverValidity(scene, need=lambda q: 0.03)(at(x))
+    assert MoverValidity(scene, need=lambda q: 0.0)(at(x - 0.01))

@@ -1,0 +1,80 @@
+"""How close one robot comes to standing robots and parts: a MuJoCo distance query.
+
+Used where a move or a pair of moves must keep room that physics can hold: the parallel
+packing of moves (planners.parallel), the hand-off gap of Algorithm 2 (planners.grasp_planning)
+and the scheduler's one-off checks of a tucked or approached pose.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import mujoco
+import numpy as np
+
+from cell.kinematics import HOME
+from cell.world import CONFIG_DIM, World
+from scenarios.poses import Pose
+from scenarios.task import Task
+
+
+class Clearance:
+    """How close a robot at q comes to the standing robots and the resting parts.
+
+    A world of K robots and the parts (no floor) where robot 0 is the mover with geom margin
+    `margin` and bits that pair it with the others and the parts only, so MuJoCo reports every
+    pair of geoms closer than the margin with its distance. Physics tracks a path within a few
+    millimetres, so paths keep room (see `Scheduler._validity`). Fingers are open, as in the
+    motion scenes."""
+
+    def __init__(self, task: Task, robot_xml, margin: float):
+        self.world = World(task.parts, robots=max(2, task.robots), floor=False, robot_xml=robot_xml)
+        m = self.world.model
+        m.geom_contype[:] = 0
+        m.geom_conaffinity[:] = 0
+        mover = self.world.robots[0]
+        ids = np.asarray(mover.geom_ids)
+        m.geom_contype[ids], m.geom_conaffinity[ids] = 1, 2
+        m.geom_margin[ids] = margin
+        m.body_margin[np.asarray(mover.body_ids)] = margin  # the broadphase reads body margins
+        obstacles = [np.asarray(r.geom_ids) for r in self.world.robots[1:]]
+        obstacles += [np.asarray(p.geom_ids) for p in self.world.parts]
+        for ids in obstacles:
+            m.geom_contype[ids], m.geom_conaffinity[ids] = 2, 1
+        m.body_contype[:] = 0
+        m.body_conaffinity[:] = 0
+        np.bitwise_or.at(m.body_contype, m.geom_bodyid, m.geom_contype)
+        np.bitwise_or.at(m.body_conaffinity, m.geom_bodyid, m.geom_conaffinity)
+        self.margin = margin
+        self.adr = [np.asarray(r.qpos_adr[:CONFIG_DIM]) for r in self.world.robots]
+        self.owner = None
+        self._far = [np.r_[1000.0 + 10.0 * j, 1000.0, 0.0, HOME] for j in range(len(self.adr))]
+        self._away = [
+            np.array([5.0 * k, 0.0, 50.0, 1, 0, 0, 0]) for k in range(len(self.world.parts))
+        ]
+
+    def place(self, owner, others, world_T_parts: Mapping[str, Pose]) -> None:
+        """The standing robots' configurations and the parts' poses (others far away)."""
+        if self.owner is owner:
+            return
+        qpos = self.world.data.qpos
+        for j in range(1, len(self.adr)):
+            qpos[self.adr[j]] = others[j - 1] if j <= len(others) else self._far[j]
+        for k, p in enumerate(self.world.parts):
+            pose = world_T_parts.get(p.name)
+            if pose is None:
+                qpos[p.qpos_adr : p.qpos_adr + 7] = self._away[k]
+            else:
+                qpos[p.qpos_adr : p.qpos_adr + 3] = pose.pos
+                qpos[p.qpos_adr + 3 : p.qpos_adr + 7] = pose.quat
+        self.owner = owner
+
+    def distance(self, q) -> float:
+        """The smallest distance to an obstacle, capped at the margin."""
+        d = self.world.data
+        d.qpos[self.adr[0]] = q
+        mujoco.mj_kinematics(self.world.model, d)
+        mujoco.mj_collision(self.world.model, d)
+        if d.ncon == 0:
+            return self.margin
+        return float(min(self.margin, d.contact.dist[: d.ncon].min()))
