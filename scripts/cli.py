@@ -388,7 +388,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if which == "collisions":
         from scripts.bench_collisions import bench_collisions
 
-        result = bench_collisions(args.robots or 5, args.n, args.seed)
+        result = bench_collisions(args.robots or 5, args.n or 20000, args.seed)
         print(json.dumps(result, indent=2))
         print(
             f"robot-robot checks: ours {result['ours_checks_per_s']:.0f}/s, raw mj_collision "
@@ -419,7 +419,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if which == "motion":
         from scripts.bench_motion import bench_motion
 
-        print(json.dumps(bench_motion(args.n, args.seed), indent=2))
+        print(json.dumps(bench_motion(args.n or 20, args.seed), indent=2))
         return EXIT_OK
 
     from scripts import bench_tables
@@ -486,7 +486,12 @@ def _add_bench_parser(sub) -> None:
     p.add_argument("--task", default="chair", help="profile/planners/execution: the task")
     p.add_argument("--final-regrasps", type=int, default=None, help="profile: runs to average")
     p.add_argument("--robots", type=_positive_int, default=None, help="collisions: robots")
-    p.add_argument("--n", type=_positive_int, default=20000, help="collisions/motion: samples")
+    p.add_argument(
+        "--n",
+        type=_positive_int,
+        default=None,
+        help="collisions: sampled pairs (default 20000); motion: moves (default 20)",
+    )
     p.add_argument("--seed", type=_seed, default=0)
     _add_torque_limit(p)
     p.add_argument("--quiet", action="store_true")

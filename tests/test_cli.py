@@ -199,3 +199,10 @@ def test_plan_with_motions_that_find_no_path_exits_1_and_writes_nothing(
     assert main(["plan", "stairs-1", "--motions", "--out", str(out), "--quiet"]) == 1
     assert "no plan with every move planned: no path for m" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_bench_motion_plans_the_moves_asked_for(capsys):
+    assert main(["bench", "motion", "--n", "2"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["n_moves"] == 2
+    assert all(mode["found"] + mode["no_path"] == 2 for mode in out["modes"].values())
