@@ -25,10 +25,16 @@ class Clearance:
     `margin` and bits that pair it with the others and the parts only, so MuJoCo reports every
     pair of geoms closer than the margin with its distance. Physics tracks a path within a few
     millimetres, so paths keep room (see `Scheduler._validity`). Fingers are open, as in the
-    motion scenes."""
+    motion scenes. `robots` and `parts` make a smaller world when fewer things stand (the
+    hand-off gap measures one robot against one other)."""
 
-    def __init__(self, task: Task, robot_xml, margin: float):
-        self.world = World(task.parts, robots=max(2, task.robots), floor=False, robot_xml=robot_xml)
+    def __init__(
+        self, task: Task, robot_xml, margin: float, robots: int | None = None, parts: bool = True
+    ):
+        robots = max(2, task.robots) if robots is None else max(2, robots)
+        self.world = World(
+            task.parts if parts else (), robots=robots, floor=False, robot_xml=robot_xml
+        )
         m = self.world.model
         m.geom_contype[:] = 0
         m.geom_conaffinity[:] = 0

@@ -61,7 +61,8 @@ configuration within millimetres, and a weld seats the assembly in the taker's g
 class HandoffGap:
     """How far apart a hand-off's giver and taker stand, fingers open: a MuJoCo distance query
     (planners.clearance.Clearance with margin `gap`) behind a bounding-sphere pre-check,
-    memoised per pair; built once per task, its world compiled on first use.
+    memoised per pair; built once per task, its two-robot world compiled by `prepare` or the
+    first query.
 
     Algorithm 2 itself asks only that giver and taker do not touch. Two grippers on
     neighbouring grasps of one 15 cm plate then stand half a millimetre apart, which physics
@@ -85,9 +86,14 @@ class HandoffGap:
         pair = getattr(checker, "pair_world", None)
         return cls(task, gap, getattr(pair, "robot_xml", YOUBOT_XML))
 
+    def prepare(self) -> None:
+        """Compile the distance world now (it is otherwise built by the first query, whose
+        time would count as Algorithm 2's search)."""
+        self._world()
+
     def _world(self):
         if self._clearance is None:
-            self._clearance = Clearance(self.task, self.robot_xml, self.gap)
+            self._clearance = Clearance(self.task, self.robot_xml, self.gap, robots=2, parts=False)
             self._bounds = robot_bounds(self._clearance.world, 0)
         return self._clearance
 
@@ -344,6 +350,8 @@ def plan_handoff(
         domain = shuffled({None: cache.handoff(task, assembly, site.frame, checker, params)}, seed)[
             None
         ]
+        if handoff_gap.gap > 0:
+            handoff_gap.prepare()
         rp, steps = _regrasp_at(site, domain, starts, goal, checker, handoff_gap, max_steps)
         checks += rp.collision_checks
         if rp.solved:
