@@ -518,24 +518,18 @@ def plan_and_schedule(
 def run_task(
     task: Task,
     *,
-    planner: str = "anytime",
-    seed: int = 0,
-    time_limit: float | None = None,
-    patience: float | None = 15.0,
-    max_replans: int = DEFAULT_REPLANS,
     session: CellSession | None = None,
-    cache: DomainCache | None = None,
-    schedule_params: ScheduleParams | None = None,
     execution_params: ExecutionParams | None = None,
     video=None,
     progress: Callable[[str], None] | None = None,
     viewer=False,
     speedup: float = 1.0,
     max_video_s: float | None = None,
-    plan_progress: Callable[[int, float], None] | None = None,
-    **plan_kwargs,
+    **options,
 ) -> RunResult:
-    """plan_and_schedule (replanning on a move without path) + physics + the verdict.
+    """plan_and_schedule (replanning on a move without path) + physics + the verdict;
+    `options` are plan_and_schedule's (planner, seed, time_limit, patience, max_replans,
+    cache, schedule_params, plan_progress and plan_task's own).
 
     InfeasibleError from grasp planning propagates (the CLI reports it, exit 1). A move with no
     path after `max_replans` replans gives an unsuccessful result naming the move.
@@ -545,20 +539,7 @@ def run_task(
         raise InputError("--viewer needs a display: DISPLAY is not set")
     session = session or CellSession(task)
     say = progress or (lambda message: None)
-    scheduled = plan_and_schedule(
-        task,
-        planner=planner,
-        seed=seed,
-        time_limit=time_limit,
-        patience=patience,
-        max_replans=max_replans,
-        session=session,
-        cache=cache,
-        schedule_params=schedule_params,
-        progress=progress,
-        plan_progress=plan_progress,
-        **plan_kwargs,
-    )
+    scheduled = plan_and_schedule(task, session=session, progress=progress, **options)
     if scheduled.failure is not None:
         execution, wall_s = failed_before_physics(scheduled.failure, scheduled.motion_s), 0.0
     else:

@@ -579,12 +579,7 @@ class Scheduler:
         off further) and the approach is horizontal: `pre` with the base backed away along the
         approach, the arm unchanged, clear of it; else None. The planner finds no way into such
         a narrow pre-grasp; from the backed pose it is a straight base move."""
-        if self.clearance is None:
-            return None
-        others = [cell.q[j] for j in range(len(cell.q)) if j != robot]
-        poses = cell.part_poses(exclude_robot=robot)
-        self.clearance.place(object(), others, poses)
-        if self.clearance.distance(pre) >= self.p.near_clearance_m:
+        if self.clearance is None or self.room(cell, robot, pre) >= self.p.near_clearance_m:
             return None
         z = world_T_tcp(pre).rotation[:, 2]
         if abs(float(z[2])) > 0.3:
@@ -593,10 +588,7 @@ class Scheduler:
         valid = self._validity(cell, robot)
         for s in (0.05, 0.1, 0.15):
             option = np.r_[pre[:2] - s * back, pre[2:]]
-            if not valid(option):
-                continue
-            self.clearance.place(object(), others, poses)
-            if self.clearance.distance(option) >= self.p.near_clearance_m:
+            if valid(option) and self.room(cell, robot, option) >= self.p.near_clearance_m:
                 return option
         return None
 
@@ -655,11 +647,7 @@ class Scheduler:
         valid = self._validity(cell, robot)
         if self._polyline_valid([q, tucked], valid, self.p.resolution) is None:
             return False
-        if self.clearance is None:
-            return True
-        others = [cell.q[j] for j in range(len(cell.q)) if j != robot]
-        self.clearance.place(object(), others, cell.part_poses(exclude_robot=robot))
-        return self.clearance.distance(tucked) >= self.p.clearance_m - 1e-9
+        return self.roomy(cell, robot, tucked)
 
     def way_out(self, cell: _Cell, robot: int, q: np.ndarray, near: Pose, out) -> np.ndarray | None:
         """Waypoints of the first straight base line from q (arm and yaw unchanged, every state
@@ -697,14 +685,17 @@ class Scheduler:
                     return np.array(path)
         return None
 
+    def room(self, cell: _Cell, robot: int, q: np.ndarray) -> float:
+        """The robot's distance at q (m, capped at `clearance_m`; what it carries left out)
+        from the standing robots and resting parts. Needs a clearance (`clearance_m` > 0)."""
+        others = [cell.q[j] for j in range(len(cell.q)) if j != robot]
+        self.clearance.place(object(), others, cell.part_poses(exclude_robot=robot))
+        return self.clearance.distance(q)
+
     def roomy(self, cell: _Cell, robot: int, q: np.ndarray) -> bool:
         """Whether the robot at q (with what it carries, which only the collision check sees)
         keeps `clearance_m` from the standing robots and resting parts."""
-        if self.clearance is None:
-            return True
-        others = [cell.q[j] for j in range(len(cell.q)) if j != robot]
-        self.clearance.place(object(), others, cell.part_poses(exclude_robot=robot))
-        return self.clearance.distance(q) >= self.p.clearance_m - 1e-9
+        return self.clearance is None or self.room(cell, robot, q) >= self.p.clearance_m - 1e-9
 
     def back_out(self, cell: _Cell, robot: int, name: str) -> bool:
         """Whether an empty robot can tuck its arm, after driving out if need be: one that let
