@@ -215,3 +215,58 @@ def test_chair_tasks_proven_and_verified(chairs, name, minimum):
     assert report["bounds_profile"][-1][1:] == [minimum, minimum]
     assert report["regrasps"] == minimum
     assert report["stability_relaxed"] is True
+
+
+def test_the_state_reports_the_bound_iterations_and_cuts_while_the_best_stays():
+    """The 20-link chain of the time-limit test: best 30, 8 then 3 regrasps, proven in four
+    master solves with 9 cuts; its state is told before and after every master solve."""
+    sp = random_problem(*chain_sequence(20), values=12, grasps=4, collision_rate=0.8, seed=3)
+    states, best = [], []
+    plan = exact(
+        GraspProblem(sp.csp, sp.collides),
+        on_state=states.append,
+        progress=lambda r, s: best.append(r),
+    )
+    assert (plan.regrasps, plan.lower_bound, plan.iterations, plan.cuts) == (3, 3, 4, 9)
+    assert best == [30, 8, 3]
+    assert states[:3] == [
+        "lower bound 0, iteration 0, 0 cuts, building the master",
+        "lower bound 0, iteration 0, 0 cuts, solving the master",
+        "lower bound 3, iteration 1, 0 cuts, checking 39 operations",
+    ]
+    assert states[-1] == "lower bound 3, iteration 4, 9 cuts, checking 39 operations"
+    assert sum(s.endswith("solving the master") for s in states) == plan.iterations
+
+
+def test_the_search_phase_shows_the_exact_planners_bound_and_iterations(monkeypatch):
+    """Through logging, as the CLI sees it: every update of the "grasp search" phase (not
+    throttled here) carries the best plan and the proof's state."""
+    import functools
+    import logging
+
+    from assembly_cell.planners.grasp import planning
+    from assembly_cell.scenarios.progress import Phase
+
+    monkeypatch.setattr(planning, "Phase", functools.partial(Phase, every_s=0.0))
+    notes = []
+
+    class Collect(logging.Handler):
+        def emit(self, record):
+            notes.append(record.progress.note)
+
+    logger = logging.getLogger("assembly_cell.planners.grasp")
+    handler, level = Collect(logging.INFO), logger.level
+    logger.addHandler(handler)
+    logger.setLevel(logging.INFO)
+    try:
+        sp = random_problem(*chain_sequence(20), values=12, grasps=4, collision_rate=0.8, seed=3)
+        plan = planning._search(
+            GraspProblem(sp.csp, sp.collides), PlanningConfig(planner="exact"), None
+        )
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(level)
+    assert plan.regrasps == 3
+    assert "best 8 regrasps, lower bound 3, iteration 3, 9 cuts, solving the master" in notes
+    assert "best 30 regrasps, lower bound 3, iteration 1, 0 cuts, checking 39 operations" in notes
+    assert notes[-1] == "best 3 regrasps"

@@ -56,11 +56,14 @@ def exact(
     incumbent: Sequence[int] | None = None,
     workers: int = 1,
     progress: Callable[[int, float], None] | None = None,
+    on_state: Callable[[str], None] | None = None,
 ) -> ExactPlan:
     """The minimum-regrasp plan of `problem` with its proof, or the best plan and bound found
     within `time_limit` seconds. `incumbent`: a collision-free assignment to start from (e.g.
     the anytime planner's); `workers`: CP-SAT threads; `progress(regrasps, seconds)` at every
-    new best plan."""
+    new best plan; `on_state(text)` before and after every master solve and subproblem round
+    (the lower bound, the iteration, the cuts so far), so a caller sees the proof advance while
+    the best plan stays the same."""
     csp = problem.csp
     start = time.monotonic()
     deadline = None if time_limit is None else start + time_limit
@@ -88,6 +91,11 @@ def exact(
             state["profile"].append((now(), r))
             if progress is not None:
                 progress(r, now())
+
+    def tell(doing: str) -> None:
+        if on_state is not None:
+            cuts = 0 if state["master"] is None else state["master"].cuts
+            on_state(f"lower bound {state['lb']}, iteration {state['it']}, {cuts} cuts, {doing}")
 
     def record() -> None:
         best = csp.regrasps(state["best"])
@@ -142,12 +150,14 @@ def exact(
         if incumbent is not None and not problem.violations(incumbent):
             offer(incumbent)
         record()
+        tell("building the master")
         master = state["master"] = Master(csp, seed=seed, workers=workers)
         while csp.regrasps(state["best"]) > state["lb"]:
             remaining = None if deadline is None else deadline - time.monotonic()
             if remaining is not None and remaining <= 0:
                 raise DeadlineExceeded
             hint = [int(csp.codes[k][v]) for k, v in enumerate(state["best"])]
+            tell("solving the master")
             t = time.monotonic()
             solution, bound = master.solve(remaining, hint)
             state["master_s"] += time.monotonic() - t
@@ -156,6 +166,7 @@ def exact(
             if solution is None:
                 raise DeadlineExceeded
             repair = state["repairs"] <= REPAIR_SHARE * realiser.searches
+            tell(f"checking {len(csp.groups)} operations")
             before = realiser.searches
             t = time.monotonic()
             assignment, realised = _realise_all(realiser, master, solution, deadline, repair)

@@ -356,7 +356,11 @@ def _search(problem: GraspProblem, config: PlanningConfig, progress) -> GraspPla
             return naive(problem, time_limit=config.time_limit_s, progress=improved, on_state=state)
         if config.planner == "exact":
             return exact(
-                problem, time_limit=config.time_limit_s, seed=config.seed, progress=improved
+                problem,
+                time_limit=config.time_limit_s,
+                seed=config.seed,
+                progress=improved,
+                on_state=state,
             )
         return anytime(
             problem,
