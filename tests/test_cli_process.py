@@ -85,3 +85,31 @@ def test_ctrl_c_says_what_happens_and_a_second_one_ends_at_once_writing_nothing(
         "is not a valid plan); nothing written"
     )
     assert list(tmp_path.iterdir()) == []
+
+
+QUICK_COMMAND = """
+import contextlib, io, json, sys
+from assembly_cell.scenarios import grasps
+from assembly_cell.scripts.cli import main
+with contextlib.redirect_stdout(io.StringIO()):
+    status = main(sys.argv[1:])
+print(json.dumps([status, grasps._generated.cache_info().misses, sorted(sys.modules)]))
+"""
+HEAVY = ("ompl", "ortools", "scipy", "matplotlib", "PIL", "imageio", "dask")
+
+
+def test_tasks_and_task_export_start_fast_without_the_planners_libraries():
+    """What keeps `tasks` and `task export` under a second: no grasp is generated and none of
+    OMPL, CP-SAT, the motion planner or the plotting and imaging libraries is imported."""
+    import json
+
+    for argv in (["tasks"], ["task", "export", "chair"]):
+        out = subprocess.run(
+            [sys.executable, "-c", QUICK_COMMAND, *argv], capture_output=True, text=True, timeout=60
+        )
+        status, generated, modules = json.loads(out.stdout)
+        assert (status, generated) == (0, 0), argv
+        assert not [m for m in modules if m.split(".")[0] in HEAVY], argv
+        motion = [m for m in modules if m.startswith("assembly_cell.planners.motion.")]
+        assert motion == ["assembly_cell.planners.motion.planner_names"], argv
+        assert "assembly_cell.planners.grasp.exact_master" not in modules, argv
