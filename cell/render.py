@@ -76,6 +76,7 @@ class Renderer:
                 f"frame size {width}x{height} must be within 1x1..{limit[0]}x{limit[1]}"
             )
         self._world = world
+        self.size = (width, height)
         self.shadows = bool(shadows)
         self._default = _camera(world, camera)
         self._renderer = mujoco_renderer(world.model, width, height)

@@ -65,7 +65,9 @@ class ViewOptions:
     handle; `speedup`: video and viewer time per real time (x, > 0); `max_video_s`: the
     longest video (s of video, > 0; None: any length), frames are thinned to fit; `camera`:
     the video's camera (a MjvCamera, scene camera name or id; None: the camera that follows
-    the work, cell.follow_camera); `size`: the video's (width, height) in pixels."""
+    the work, cell.follow_camera); `size`: the video's (width, height) in pixels; `recorder`:
+    a cell.state_record.StateRecorder (any callable(world) with `hz`), called at every video
+    or viewer frame, or `hz` times a simulated second without either."""
 
     video: Any = None
     viewer: Any = False
@@ -73,6 +75,7 @@ class ViewOptions:
     max_video_s: float | None = MAX_VIDEO_S
     camera: Any = None
     size: tuple[int, int] = VIDEO_SIZE
+    recorder: Any = None
 
     def __post_init__(self):
         size = self.size
@@ -135,7 +138,8 @@ class FrameSink:
     a passive `viewer`, paced to `speedup` x real time; close() releases the renderer.
 
     `camera(world)`, when given, is each frame's camera (else the renderer's own) and
-    `decorate(world, frame)` the frame written (the overlay)."""
+    `decorate(world, frame)` the frame written (the overlay); `recorder(world)`, when given,
+    is called at every frame (cell.state_record)."""
 
     def __init__(
         self,
@@ -145,8 +149,10 @@ class FrameSink:
         renderer_factory=None,
         camera=None,
         decorate=None,
+        recorder=None,
     ):
         self.video, self.viewer, self.speedup = video, viewer, float(speedup)
+        self.recorder = recorder
         self.renderer = None
         self.renderer_factory = renderer_factory
         self.camera, self.decorate = camera, decorate
@@ -155,6 +161,8 @@ class FrameSink:
         self.phase: Phase | None = None
 
     def __call__(self, world: World) -> None:
+        if self.recorder is not None:
+            self.recorder(world)
         if self.video is not None:
             if self.renderer is None:
                 from assembly_cell.cell.render import Renderer
@@ -253,9 +261,14 @@ def run_physics(
     params = params or ExecutionParams()
     handle = open_viewer(world) if view.viewer is True else view.viewer or None
     sink = None
-    video = view.video
-    if video is not None or handle is not None:
-        fps = getattr(video, "fps", VIDEO_FPS) if video is not None else VIEWER_FPS
+    video, recorder = view.video, view.recorder
+    if video is not None or handle is not None or recorder is not None:
+        if video is not None:
+            fps = getattr(video, "fps", VIDEO_FPS)
+        elif handle is not None:
+            fps = VIEWER_FPS
+        else:
+            fps = recorder.hz * view.speedup  # one state every 1 / hz simulated seconds
         every = frame_every(
             world.model.opt.timestep,
             fps,
@@ -277,6 +290,7 @@ def run_physics(
             renderer_factory=lambda w: Renderer(w, *size, camera=fixed, shadows=VIDEO_SHADOWS),
             camera=camera,
             decorate=decorate,
+            recorder=recorder,
         )
         if video is not None:
             frames = expected_sim_s(schedule, params) / (world.model.opt.timestep * every)
