@@ -20,6 +20,8 @@ from assembly_cell.planners.grasp.planning import plan_task
 from assembly_cell.planners.pipeline import CellSession, run_task
 from assembly_cell.planners.results import RunResult
 from assembly_cell.scenarios.errors import InfeasibleError
+from assembly_cell.scenarios.geometry import assembly_mass_com
+from assembly_cell.scenarios.grasps import grasp_torque, task_grasps
 from assembly_cell.scenarios.task import Task
 
 TABLE_HEADER = (
@@ -36,6 +38,41 @@ def task_summary(task: Task) -> str:
     ]
     lines += [f"  {op.name:16} {' + '.join(op.inputs)} -> {op.output}" for op in task.sequence]
     return "\n".join(lines)
+
+
+def peg_grasps(task: Task, name: str) -> list:
+    """The part's generated grasps end-on into its peg (approach along the part's -z): the
+    grasps that pick a pegged part up from the floor."""
+    return [g for g in task_grasps(task, name) if g.part_T_tcp.rotation[2, 2] < -0.999]
+
+
+def peg_grasp_check(task: Task) -> str:
+    """For every part joining an assembly operation: its number of grasps, and the height (m)
+    and approach of its first peg grasp there, horizontal or not (the YouBot assembles best
+    with horizontal grasps at 0.20-0.40 m)."""
+    lines = []
+    for op in task.operations:
+        for name in [n for n in op.inputs if n in task.goal]:
+            world_T_tcp = task.world_T_part(op, name) @ peg_grasps(task, name)[0].part_T_tcp
+            approach = world_T_tcp.rotation[:, 2]
+            flat = "horizontal" if abs(approach[2]) < 1e-9 else "not horizontal"
+            lines.append(
+                f"{op.name}: {name:5} {len(task_grasps(task, name)):3d} grasps; peg grasp TCP "
+                f"at {world_T_tcp.pos[2]:.3f} m, approach {approach.round(3)} ({flat})"
+            )
+    return "\n".join(lines)
+
+
+def carry_check(task: Task, assembly: str, holder: str, world_T_assembly, limit_nm=1.0) -> str:
+    """The assembly's mass and its weight torque (N m) about `holder`'s first peg grasp with
+    the assembly at `world_T_assembly`, against the grip's `limit_nm`."""
+    mass, _ = assembly_mass_com(task, assembly)
+    grasp = peg_grasps(task, holder)[0]
+    torque = grasp_torque(task, assembly, holder, grasp, world_T_assembly)
+    return (
+        f"{assembly} {1000 * mass:.0f} g held by the {holder}'s peg: {torque:.2f} N m "
+        f"(limit {limit_nm} N m)"
+    )
 
 
 def compare_planners(

@@ -1,4 +1,5 @@
-"""The notebooks run top to bottom with small settings, and the shipped table task file is sound.
+"""The notebooks run top to bottom with small settings, are committed with their outputs, and
+the shipped table task file is sound.
 
 Each notebook is executed with nbclient in a kernel of this interpreter (a kernel spec written
 to a temporary JUPYTER_PATH, so no registered kernel is needed and none of the user's is used),
@@ -13,8 +14,9 @@ from pathlib import Path
 import pytest
 
 from assembly_cell.scenarios.geometry import geom_volume
-from assembly_cell.scenarios.grasps import MAX_GRASP_THICKNESS, grasp_is_stable, task_grasps
+from assembly_cell.scenarios.grasps import MAX_GRASP_THICKNESS, grasp_is_stable
 from assembly_cell.scenarios.taskfile import load_task
+from assembly_cell.scripts.walkthrough import peg_grasps
 
 nbformat = pytest.importorskip("nbformat")
 nbclient = pytest.importorskip("nbclient")
@@ -62,11 +64,22 @@ def outputs(nb, kind: str) -> list:
     ]
 
 
-def peg_grasps(task, name: str) -> list:
-    """The part's grasps end-on into its peg (approach along the part's -z): the pick-up grasps."""
-    grasps = [g for g in task_grasps(task, name) if g.part_T_tcp.rotation[2, 2] < -0.999]
-    assert grasps, f"{name} has no end-on peg grasp"
-    return grasps
+WIDGET = "application/vnd.jupyter.widget-view+json"
+
+
+def interactive_view(nb) -> list:
+    """The outputs of the cell tagged 'interactive-view' (the slider over the recorded states)."""
+    cells = [c for c in nb.cells if "interactive-view" in c.metadata.get("tags", [])]
+    assert len(cells) == 1, "a notebook needs exactly one cell tagged 'interactive-view'"
+    return cells[0].outputs
+
+
+def shows_a_view(outputs_: list) -> bool:
+    """A widget (ipywidgets' slider) or a figure (the fallback strip) among the outputs."""
+    data = [
+        o.get("data", {}) for o in outputs_ if o.output_type in ("display_data", "execute_result")
+    ]
+    return any(WIDGET in d or "image/png" in d for d in data)
 
 
 def text(nb) -> str:
@@ -98,7 +111,8 @@ def test_plan_and_execute_runs_stairs_1_with_a_short_video(kernel_env):
     video = out / "stairs-1.mp4"
     assert video.is_file() and video.stat().st_size > 1000
     assert "<video" in "".join(o["data"].get("text/html", "") for o in outputs(nb, "display_data"))
-    assert images(nb, "image/png") == 2  # the time profile and the final frame
+    assert images(nb, "image/png") >= 2  # the time profile, the final frame (and a strip)
+    assert shows_a_view(interactive_view(nb))
 
 
 def test_custom_task_writes_the_shipped_table_and_builds_it(kernel_env):
@@ -117,7 +131,29 @@ def test_custom_task_writes_the_shipped_table_and_builds_it(kernel_env):
     assert "success: True" in printed
     assert "not horizontal" not in printed
     assert load_task(out / "table.toml") == load_task(TABLE), "notebooks/table.toml is stale"
-    assert images(nb, "image/png") == 1
+    assert images(nb, "image/png") >= 1  # the final frame (and a strip without ipywidgets)
+    assert shows_a_view(interactive_view(nb))
+
+
+@pytest.mark.parametrize("name", ["plan_and_execute.ipynb", "custom_task.ipynb"])
+def test_the_committed_notebooks_carry_their_outputs(name):
+    """Executed in place (scripts/run_notebooks.py): every code cell that prints or shows has
+    its outputs, none an error, the interactive view's widget state is saved, the final frame
+    is a PNG and no embedded video is over 1 MB."""
+    nb = nbformat.read(NOTEBOOKS / name, as_version=4)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    silent = [c for c in code if "print(" not in c.source and "display(" not in c.source]
+    silent = [c for c in silent if "plt.show()" not in c.source]
+    missing = [c.source.splitlines()[0] for c in code if c not in silent and not c.outputs]
+    assert not missing, f"{name}: cells without their outputs: {missing}"
+    assert all(c.execution_count is not None for c in code), f"{name} is not executed"
+    assert not outputs(nb, "error")
+    assert images(nb, "image/png") >= 1
+    assert shows_a_view(interactive_view(nb))
+    if any(WIDGET in o.get("data", {}) for o in interactive_view(nb)):
+        assert nb.metadata.get("widgets", {}).get("application/vnd.jupyter.widget-state+json")
+    html = "".join(o["data"].get("text/html", "") for o in outputs(nb, "display_data"))
+    assert len(html) < 1_400_000  # an embedded mp4 of at most ~1 MB (base64 is 4/3 larger)
 
 
 def test_table_task_file_fits_the_youbot():
@@ -136,6 +172,7 @@ def test_table_task_file_fits_the_youbot():
         assert part.world_T_initial.pos[2] == pytest.approx(panel.size[2])  # resting flat
         # balsa, 150 kg/m^3: light enough for one real arm to hold out at the operations
         assert part.mass == pytest.approx(150.0 * sum(map(geom_volume, part.geoms)), abs=1e-6)
+        assert peg_grasps(task, part.name), f"{part.name} has no end-on peg grasp"
         world_T_tcp = part.world_T_initial @ peg_grasps(task, part.name)[0].part_T_tcp
         assert world_T_tcp.rotation[2, 2] == pytest.approx(-1.0)  # picked from above
         assert world_T_tcp.pos[2] <= 0.15
