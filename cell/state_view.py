@@ -59,11 +59,16 @@ def _png(frame: np.ndarray) -> bytes:
 
 def state_slider(world: World, states: RecordedStates, camera=None, size=VIEW_SIZE):
     """An ipywidgets VBox (an IntSlider over the states, the simulated time, the frame), or
-    `state_strip`'s figure when ipywidgets is not installed."""
+    `state_strip`'s figure when ipywidgets is not installed (closed to pyplot, so that a
+    notebook shows it once, where it is displayed)."""
     try:
         import ipywidgets
     except ImportError:
-        return state_strip(world, states, camera=camera, size=size)
+        import matplotlib.pyplot as plt
+
+        fig = state_strip(world, states, camera=camera, size=size)
+        plt.close(fig)
+        return fig
     renderer = Renderer(world, *size, shadows=False)
     slider = ipywidgets.IntSlider(
         value=len(states) - 1, min=0, max=len(states) - 1, description="state"
