@@ -9,7 +9,7 @@ The arm chain, in the vertical plane that joint 1 turns: with theta1 = 170 deg -
 +z), pitches b2 = q2 - 65 deg, b3 = q3 + 146 deg, b4 = q4 - 102.5 deg (about +y, summing to the
 approach pitch phi) and roll theta5 = 167.5 deg - q5, arm_base_T_tcp is
 Trans(0.024, 0, 0.096) Rz(theta1) Trans(0.033, 0, 0.019) Ry(b2) Trans(0, 0, 0.155) Ry(b3)
-Trans(0, 0, 0.135) Ry(b4) Trans(-0.002, 0, 0.130) Rz(theta5) Trans(0, 0, 0.0875).
+Trans(0, 0, 0.135) Ry(b4) Trans(-0.002, 0, 0.130) Rz(theta5) Trans(0, 0, 0.0564).
 """
 
 from __future__ import annotations
@@ -45,8 +45,8 @@ UPPER_ARM = 0.155  # joint 2 -> joint 3
 FOREARM = 0.135  # joint 3 -> joint 4
 WRIST_OFFSET = -0.002  # arm_link_4 -> arm_link_5, in-plane offset perpendicular to the wrist
 WRIST_LENGTH = 0.130  # arm_link_4 -> arm_link_5 along the wrist
-TCP_OFFSET = 0.0875  # arm_link_5 -> tcp along z
-TOOL_LENGTH = WRIST_LENGTH + TCP_OFFSET  # joint 4 -> tcp along the approach (0.2175)
+TCP_OFFSET = 0.0564  # arm_link_5 -> tcp along z: midway along the finger pads (0.0339..0.0789)
+TOOL_LENGTH = WRIST_LENGTH + TCP_OFFSET  # joint 4 -> tcp along the approach (0.1864)
 JOINT1_FORWARD = float(ARM_MOUNT[0] + JOINT1_OFFSET[0])  # joint-1 axis ahead of the base centre
 JOINT1_HEIGHT = BASE_HEIGHT + float(ARM_MOUNT[2] + JOINT1_OFFSET[2])  # arm_link_1 above the floor
 

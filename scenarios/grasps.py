@@ -53,16 +53,14 @@ END_ROLLS = 4
 PEG_SIDE_DIRECTIONS = 8
 GRIPPER_TORQUE_LIMIT = 1.0
 
-# The gripper in the TCP frame, from models/youbot/youbot.xml (arm_link_5 origin at z = -0.0875):
-# fingers 46 mm long centred on the TCP, open to +-31.5 mm with their root blocks (finger
-# region, may touch only the grasped geom); finger rail and palm behind them (may touch nothing).
-FINGER_REACH = 0.023
-FINGER_CENTRE = np.array([0.004, 0.0, -0.00925])
-FINGER_HALF = np.array([0.007, 0.0315, 0.03225])
-PALM_BOXES = (
-    (np.array([0.004, 0.0, -0.051]), np.array([0.012, 0.040, 0.0095])),
-    (np.array([0.0, 0.0, -0.0875]), np.array([0.025, 0.047, 0.027])),
-)
+# The gripper in the TCP frame, from models/youbot/youbot.xml (arm_link_5 origin at z = -0.0564):
+# finger pads 45 mm long centred on the TCP, each 19 mm thick, open to +-30.5 mm (finger
+# region, may touch only the grasped geom); palm and wrist flange behind them, from 23.9 mm
+# behind the TCP back to the arm_link_5 flange (may touch nothing).
+FINGER_REACH = 0.0225
+FINGER_CENTRE = np.array([0.004, 0.0, 0.0])
+FINGER_HALF = np.array([0.007, 0.0305, 0.0225])
+PALM_BOXES = ((np.array([0.003, 0.0, -0.0628]), np.array([0.0265, 0.0482, 0.0389])),)
 
 
 def _frame(approach, closing) -> np.ndarray:

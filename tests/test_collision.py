@@ -97,7 +97,8 @@ def _edge_case(world1, candle, tcp_T_part: Pose):
 
 def test_fingers_around_a_thin_edge_allowed_palm_into_part_collides(checker, world1, candle):
     # Plate thin (1 cm) along the TCP's closing axis y, its edge 1 cm palm-side of the TCP, i.e.
-    # between the fingertips (which span the TCP +- 2.3 cm along the approach z), 5 cm off the palm.
+    # between the fingertips (which span the TCP +- 2.25 cm along the approach z), 1.4 cm off the
+    # palm (which starts 2.39 cm behind the TCP).
     edge = _edge_case(world1, candle, Pose([0, 0, 0.04]))
     assert not checker.assembly_collides(candle, edge, grasped="plate", fingers=W.FINGER_OPEN)
     assert not checker.assembly_collides(candle, edge, grasped=None, fingers=W.FINGER_OPEN)

@@ -53,7 +53,8 @@ def test_every_geom_of_the_compiled_cell_carries_its_named_bits():
     assert sorted(expected) == list(range(m.ngeom))
     assert {g: _bits(m, g) for g in range(m.ngeom)} == expected
     touching_all = [g for g, bits in expected.items() if bits == ROBOT_TOUCHING_ALL]
-    assert len(touching_all) == 2 * 8  # per robot: arm links 0 to 4, palm, two fingers
+    # per robot: arm links 0 to 4 (links 1 and 4 two primitives each), palm, two fingers
+    assert len(touching_all) == 2 * 10
     assert all(m.geom_group[g] == COLLISION_GROUP for g in touching_all)
     assert len(world.robots[0].base_geom_ids) == 5  # chassis and four wheels
 

@@ -189,6 +189,30 @@ def test_the_torque_limit_is_a_domain_parameter_in_the_cache_key():
     assert cache_key(task, DomainParams(torque_limit=1)) == cache_key(task, DEFAULT_PARAMS)
 
 
+def test_the_robot_model_is_in_the_cache_key(tmp_path, monkeypatch):
+    """A changed YouBot model (here the TCP site moved 1 mm) or scene gives a new key; a
+    byte-identical copy does not."""
+    from assembly_cell import models
+
+    task = builtin_task("stairs-1")
+    before = cache_key(task, DEFAULT_PARAMS)
+    text = models.YOUBOT_XML.read_text()
+    copy = tmp_path / "youbot.xml"
+    copy.write_text(text)
+    monkeypatch.setattr(models, "YOUBOT_XML", copy)
+    assert cache_key(task, DEFAULT_PARAMS) == before
+    assert '<site name="tcp" pos="0 0 0.0564"/>' in text
+    copy.write_text(
+        text.replace('<site name="tcp" pos="0 0 0.0564"/>', '<site name="tcp" pos="0 0 0.0574"/>')
+    )
+    moved = cache_key(task, DEFAULT_PARAMS)
+    assert moved != before
+    scene = tmp_path / "scene.xml"
+    scene.write_text(models.YOUBOT_SCENE_XML.read_text() + "\n")
+    monkeypatch.setattr(models, "YOUBOT_SCENE_XML", scene)
+    assert cache_key(task, DEFAULT_PARAMS) not in (before, moved)
+
+
 def test_a_lower_torque_limit_keeps_exactly_the_values_still_stable(tmp_path):
     """Each grasp samples from its own generator, so lowering the limit only removes the
     values of the grasps that become unstable; the least limit empties no domain, and just

@@ -33,27 +33,27 @@ def test_candle_by_hand():
     """Arm straight up (every URDF offset cancelled): TCP above joint 1, at the summed lengths.
 
     Height above the floor: base 0.0815 + mount 0.046 + joint-1 offset 0.096 + shoulder 0.019
-    + upper arm 0.155 + forearm 0.135 + wrist 0.130 + TCP 0.0875 = 0.75 m.
+    + upper arm 0.155 + forearm 0.135 + wrist 0.130 + TCP 0.0564 = 0.7189 m.
     Ahead of the base centre: mount 0.143 + joint-1 offset 0.024 (the joint-1 axis, 0.167)
     + shoulder 0.033 - wrist offset 0.002 = 0.198 m, i.e. 0.031 m ahead of the joint-1 axis.
     """
     candle = np.array([k.Q1_ZERO, k.Q2_ZERO, k.Q3_ZERO, k.Q4_ZERO, k.Q5_ZERO])
     assert k.in_hardware_limits(candle)
     world_T_tcp = k.world_T_tcp_matrix(np.concatenate([[0.0, 0.0, 0.0], candle]))
-    np.testing.assert_allclose(world_T_tcp[:3, 3], [0.198, 0.0, 0.75], atol=1e-12)
+    np.testing.assert_allclose(world_T_tcp[:3, 3], [0.198, 0.0, 0.7189], atol=1e-12)
     np.testing.assert_allclose(world_T_tcp[:3, :3], np.eye(3), atol=1e-12)
     base_T_tcp = k.arm_base_T_tcp_matrix(candle)
-    np.testing.assert_allclose(base_T_tcp[:3, 3], [0.024 + 0.031, 0.0, 0.6225], atol=1e-12)
+    np.testing.assert_allclose(base_T_tcp[:3, 3], [0.024 + 0.031, 0.0, 0.5914], atol=1e-12)
     # The published, rounded candle agrees to a millimetre, joint 1 turned 1 degree off straight
     rounded = k.arm_base_T_tcp_matrix(k.CANDLE)
-    assert rounded[2, 3] == pytest.approx(0.6225, abs=1e-3)
+    assert rounded[2, 3] == pytest.approx(0.5914, abs=1e-3)
     assert math.hypot(rounded[0, 3] - 0.024, rounded[1, 3]) == pytest.approx(0.031, abs=1e-3)
 
 
 def test_base_pose_moves_and_turns_the_tcp():
     q_arm = np.array([k.Q1_ZERO, k.Q2_ZERO, k.Q3_ZERO, k.Q4_ZERO, k.Q5_ZERO])
     world_T_tcp = k.world_T_tcp_matrix(np.concatenate([[1.0, 2.0, np.pi / 2], q_arm]))
-    np.testing.assert_allclose(world_T_tcp[:3, 3], [1.0, 2.198, 0.75], atol=1e-12)
+    np.testing.assert_allclose(world_T_tcp[:3, 3], [1.0, 2.198, 0.7189], atol=1e-12)
 
 
 def test_pose_and_batch_agree_with_matrix():
@@ -311,6 +311,6 @@ def test_constants_match_youbot_md():
     assert math.isclose(k.JOINT_VELOCITY_LIMIT, np.pi / 2)
     assert math.isclose(k.FINGER_OPENING_MAX, 0.023)
     assert math.isclose(k.JOINT1_FORWARD, 0.167)
-    assert math.isclose(k.TOOL_LENGTH, 0.2175)
+    assert math.isclose(k.TOOL_LENGTH, 0.130 + 0.0564)
     with pytest.raises(ValueError):
         k.HARDWARE_LOWER[0] = 0.0

@@ -117,11 +117,11 @@ def test_mujoco_tcp_agrees_with_numpy_kinematics(world1):
 
 
 def test_candle_tcp_height_by_hand(world1, candle):
-    """Arm straight up: TCP above the joint-2 axis by 0.155 + 0.135 + 0.2175 m."""
+    """Arm straight up: TCP above the joint-2 axis by 0.155 + 0.135 + 0.130 + 0.0564 m."""
     W.set_robot_configuration(world1, 0, candle)
     tcp = W.world_T_tcp_mj(world1, 0).pos
     shoulder = 0.0815 + 0.046 + 0.096 + 0.019
-    assert tcp[2] == pytest.approx(shoulder + 0.155 + 0.135 + 0.130 + 0.0875, abs=2e-3)
+    assert tcp[2] == pytest.approx(shoulder + 0.155 + 0.135 + 0.130 + 0.0564, abs=2e-3)
 
 
 def test_magnet_holds_part_to_gripper_and_release_drops_it():

@@ -1,5 +1,7 @@
 """The YouBot MJCF: compiles, keeps the naming contract, steps cleanly, holds poses, matches FK."""
 
+import math
+
 import mujoco
 import numpy as np
 import pytest
@@ -61,7 +63,7 @@ def test_naming_contract(scene):
     for name in BODIES:
         assert scene.body(name).id > 0
     assert scene.site("tcp").bodyid[0] == scene.body("arm_link_5").id
-    np.testing.assert_allclose(scene.site("tcp").pos, [0, 0, 0.0875])
+    np.testing.assert_allclose(scene.site("tcp").pos, [0, 0, 0.0564])
     assert scene.key("home").id == 0
 
 
@@ -120,9 +122,9 @@ def test_home_keyframe_is_folded_collision_free_and_open(scene):
 
 
 def test_gripper_on_floor_makes_contact(scene):
-    """Arm links touch the floor, the wheels resting on it do not."""
+    """Arm links touch the floor, the wheels resting on it do not (TCP 4 mm below the floor)."""
     data = mujoco.MjData(scene)
-    q = np.array([0.0, 0.0, 0.0, kinematics.Q1_ZERO, 2.3, -1.0, 1.5, 2.9, 0.0, 0.0])
+    q = np.array([0.0, 0.0, 0.0, kinematics.Q1_ZERO, 2.45, -1.0, 1.5, 2.9, 0.0, 0.0])
     data.qpos[:] = q
     mujoco.mj_forward(scene, data)
     floor = scene.geom("floor").id
@@ -188,17 +190,21 @@ def test_holds_commanded_configurations_within_its_strength(scene):
 
 
 def test_an_overloaded_arm_sags(scene):
-    """The straight arm tilted 1.3 rad forward from upright holds itself (joint 2 at 8.01 of
-    its 9.5 N m), but not 0.5 kg (the rated payload) at the TCP as well (10.40 N m): the joints'
-    clamp lets it sink instead of holding it."""
+    """The straight arm tilted 1.3 rad forward from upright holds itself (joint 2 at 7.98 of
+    its 9.5 N m), but not 0.5 kg (the rated payload) at the TCP as well (10.23 N m): the joints'
+    clamp lets it sink instead of holding it.
+
+    By hand: 0.5 kg g at the TCP's lever (0.155 + 0.135 + 0.130 + 0.0564) sin 1.3 = 0.459 m
+    adds 2.25 N m.
+    """
     arm = ArmStatics()
     q = np.array([0.0, 0.0, 0.0, 2.9671, 1.1345 + 1.3, -2.5482, 1.7890, 2.9234])
     data = mujoco.MjData(scene)
     data.qpos[:8] = q
     mujoco.mj_kinematics(scene, data)
     tcp = data.site("tcp").xpos.copy()
-    assert arm.torques(q)[1] == pytest.approx(-8.008, abs=1e-3)
-    assert arm.torques(q, 0.5, tcp)[1] == pytest.approx(-10.40, abs=0.01)
+    assert arm.torques(q)[1] == pytest.approx(-7.978, abs=1e-3)
+    assert arm.torques(q, 0.5, tcp)[1] == pytest.approx(-10.23, abs=0.01)
     data.ctrl[:8] = q
     weight = np.array([0.0, 0.0, -0.5 * 9.81])
     gripper = scene.body("arm_link_5").id
@@ -233,3 +239,58 @@ def test_site_matches_forward_kinematics(scene):
         np.testing.assert_allclose(
             kinematics.world_T_arm_base_matrix(q[:3])[:3, 3], arm_base.xpos, atol=1e-12
         )
+
+
+# The description's collision meshes (meshes/youbot_arm/armN_convex.dae, gripper palm_convex and
+# finger_convex) in their link frames: the vertices' bounding boxes, shifted by each <collision>
+# origin of urdf/youbot_arm/arm.urdf.xacro (models/youbot/README.md lists them).
+MESH_EXTENTS = {
+    "arm_link_0": ([-0.0895, -0.0936, -0.0325], [0.1168, 0.0929, 0.0456]),
+    "arm_link_1": ([-0.0849, -0.0849, -0.0499], [0.0849, 0.0849, 0.0561]),
+    "arm_link_2": ([-0.0364, -0.0820, -0.0360], [0.0381, 0.0003, 0.1840]),
+    "arm_link_3": ([-0.0296, -0.0005, -0.0282], [0.0295, 0.0745, 0.1638]),
+    "arm_link_4": ([-0.0291, -0.0493, -0.0330], [0.0290, 0.0494, 0.0838]),
+    "arm_link_5": ([-0.0235, -0.0482, -0.0453], [0.0295, 0.0482, 0.0325]),
+}
+
+
+def _collision_box(scene, body: str) -> tuple[np.ndarray, np.ndarray]:
+    """Bounding box of a body's collision geoms in its own frame (geoms are unrotated)."""
+    lows, highs = [], []
+    for g in range(scene.ngeom):
+        if scene.geom_bodyid[g] != scene.body(body).id or scene.geom_contype[g] == 0:
+            continue
+        np.testing.assert_array_equal(scene.geom_quat[g], [1, 0, 0, 0])
+        size = scene.geom_size[g]
+        if scene.geom_type[g] == mujoco.mjtGeom.mjGEOM_CYLINDER:
+            half = np.array([size[0], size[0], size[1]])
+        else:
+            assert scene.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX
+            half = size
+        lows.append(scene.geom_pos[g] - half)
+        highs.append(scene.geom_pos[g] + half)
+    return np.min(lows, axis=0), np.max(highs, axis=0)
+
+
+@pytest.mark.parametrize("body", sorted(MESH_EXTENTS))
+def test_link_collision_geoms_cover_the_real_links_tightly(scene, body):
+    """Each link's primitives span its mesh's extent, to within 0.2 mm either way."""
+    low, high = _collision_box(scene, body)
+    mesh_low, mesh_high = (np.array(v) for v in MESH_EXTENTS[body])
+    np.testing.assert_allclose(low, mesh_low, atol=2e-4)
+    np.testing.assert_allclose(high, mesh_high, atol=2e-4)
+
+
+def test_finger_pads_and_tcp_match_the_real_gripper(scene):
+    """Pads 0.046 - 0.0121 = 0.0339 to 0.046 + 0.0329 = 0.0789 past arm_link_5; TCP midway."""
+    data = mujoco.MjData(scene)
+    mujoco.mj_resetDataKeyframe(scene, data, scene.key("home").id)
+    mujoco.mj_forward(scene, data)
+    link5 = data.body("arm_link_5")
+    for name in ("finger_left_collision", "finger_right_collision"):
+        local = link5.xmat.reshape(3, 3).T @ (data.geom(name).xpos - link5.xpos)
+        half_z = scene.geom(name).size[2]
+        assert local[2] - half_z == pytest.approx(0.0339, abs=1e-9)
+        assert local[2] + half_z == pytest.approx(0.0789, abs=1e-9)
+    assert scene.site("tcp").pos[2] == pytest.approx((0.0339 + 0.0789) / 2)
+    assert math.isclose(kinematics.TCP_OFFSET, 0.0564)

@@ -9,7 +9,9 @@
     Frames: base_link sits 0.0815 m above the floor; its planar joints base_x, base_y, base_yaw make
     qpos[0:3] the world pose of base_link when the robot is attached at the world origin. The arm
     chain repeats the URDF joint origins, rpy and axes exactly (cell/kinematics.py mirrors it).
-    Site tcp: 0.0875 m along arm_link_5 z, midway between the fingers; z = approach, y = closing.
+    Site tcp: 0.0564 m along arm_link_5 z, midway along the finger pads (0.0339 to 0.0789 m);
+    z = approach, y = closing. Collision geoms are boxes and cylinders that cover the
+    description's collision meshes (README.md gives each mesh's extent in its link frame).
 
     Collision bits (contype / conaffinity). MuJoCo makes a contact when
     (contype_a & conaffinity_b) or (contype_b & conaffinity_a) is non-zero. The bits are named
@@ -129,75 +131,76 @@
 
       <body name="arm_link_0" pos="0.143 0 0.046" gravcomp="1">
         <inertial pos="0.012 0 0.04" mass="0.961" diaginertia="0.00169 0.00169 0.00235"/>
-        <geom name="arm_link_0_visual" class="visual" type="cylinder" size="0.07 0.04" pos="0.012 0 0.04"/>
-        <geom name="arm_link_0_collision" class="robot_touching_all" type="cylinder" size="0.07 0.04"
-          pos="0.012 0 0.04"/>
+        <geom name="arm_link_0_visual" class="visual" type="box" size="0.1032 0.0933 0.0391"
+          pos="0.0137 -0.0004 0.0065"/>
+        <geom name="arm_link_0_collision" class="robot_touching_all" type="box"
+          size="0.1032 0.0933 0.0391" pos="0.0137 -0.0004 0.0065"/>
 
         <body name="arm_link_1" pos="0.024 0 0.096" euler="0 0 2.9670597283903604" gravcomp="1">
           <joint name="joint1" class="arm_large" axis="0 0 -1" range="0 5.8992"/>
           <inertial pos="0.015 0 0.0165" mass="1.39" diaginertia="0.00158 0.00158 0.00232"/>
-          <geom name="arm_link_1_visual" class="visual" type="box" size="0.05 0.045 0.0285"
-            pos="0.015 0 0.0165"/>
-          <geom name="joint2_housing_visual" class="visual" type="cylinder" size="0.036"
-            fromto="0.033 -0.047 0.019 0.033 0.047 0.019" material="youbot_grey"/>
-          <geom name="arm_link_1_collision" class="robot_touching_all" type="box" size="0.05 0.045 0.0285"
-            pos="0.015 0 0.0165"/>
+          <geom name="arm_link_1_visual" class="visual" type="cylinder" size="0.085 0.0285"
+            pos="0 0 -0.0215"/>
+          <geom name="arm_link_1_bracket_visual" class="visual" type="box" size="0.0331 0.0254 0.0246"
+            pos="0.0368 0.0202 0.0316" material="youbot_grey"/>
+          <geom name="arm_link_1_collision" class="robot_touching_all" type="cylinder"
+            size="0.085 0.0285" pos="0 0 -0.0215"/>
+          <geom name="arm_link_1_bracket_collision" class="robot_touching_all" type="box"
+            size="0.0331 0.0254 0.0246" pos="0.0368 0.0202 0.0316"/>
 
           <body name="arm_link_2" pos="0.033 0 0.019" euler="0 -1.1344640137963142 0" gravcomp="1">
             <joint name="joint2" class="arm_large" axis="0 1 0" range="0 2.7053"/>
             <inertial pos="0 0 0.0775" mass="1.318" diaginertia="0.00297 0.00297 0.000675"/>
-            <geom name="arm_link_2_visual" class="visual" size="0.032" fromto="0 0 0 0 0 0.155"/>
-            <geom name="joint3_housing_visual" class="visual" type="cylinder" size="0.031"
-              fromto="0 -0.036 0.155 0 0.036 0.155" material="youbot_grey"/>
-            <geom name="arm_link_2_collision" class="robot_touching_all" type="capsule" size="0.032"
-              fromto="0 0 0 0 0 0.155"/>
+            <geom name="arm_link_2_visual" class="visual" type="box" size="0.0373 0.0412 0.110"
+              pos="0.0008 -0.0409 0.074"/>
+            <geom name="arm_link_2_collision" class="robot_touching_all" type="box"
+              size="0.0373 0.0412 0.110" pos="0.0008 -0.0409 0.074"/>
 
             <body name="arm_link_3" pos="0 0 0.155" euler="0 2.548180707911721 0" gravcomp="1">
               <joint name="joint3" class="arm_medium" axis="0 1 0" range="-5.1836 0"/>
               <inertial pos="0 0 0.0675" mass="0.821" diaginertia="0.00143 0.00143 0.00037"/>
-              <geom name="arm_link_3_visual" class="visual" size="0.03" fromto="0 0 0 0 0 0.135"/>
-              <geom name="joint4_housing_visual" class="visual" type="cylinder" size="0.029"
-                fromto="0 -0.034 0.135 0 0.034 0.135" material="youbot_grey"/>
-              <geom name="arm_link_3_collision" class="robot_touching_all" type="capsule" size="0.03"
-                fromto="0 0 0 0 0 0.135"/>
+              <geom name="arm_link_3_visual" class="visual" type="box" size="0.0296 0.0376 0.096"
+                pos="0 0.037 0.0678"/>
+              <geom name="arm_link_3_collision" class="robot_touching_all" type="box"
+                size="0.0296 0.0376 0.096" pos="0 0.037 0.0678"/>
 
               <body name="arm_link_4" pos="0 0 0.135" euler="0 -1.7889624832941877 0" gravcomp="1">
                 <joint name="joint4" class="arm_wrist" axis="0 1 0" range="0 3.5779"/>
                 <inertial pos="0 0 0.055" mass="0.769" diaginertia="0.000926 0.000926 0.0003"/>
-                <geom name="arm_link_4_visual" class="visual" size="0.028" fromto="0 0 0 -0.002 0 0.1"/>
-                <geom name="arm_link_4_collision" class="robot_touching_all" type="capsule" size="0.028"
-                  fromto="0 0 0 -0.002 0 0.1"/>
+                <geom name="arm_link_4_visual" class="visual" type="box" size="0.0286 0.02465 0.02905"
+                  pos="0 -0.02465 -0.00405"/>
+                <geom name="arm_link_4_upper_visual" class="visual" type="box" size="0.0291 0.0494 0.0294"
+                  pos="0 0 0.0544"/>
+                <geom name="arm_link_4_collision" class="robot_touching_all" type="box"
+                  size="0.0286 0.02465 0.02905" pos="0 -0.02465 -0.00405"/>
+                <geom name="arm_link_4_upper_collision" class="robot_touching_all" type="box"
+                  size="0.0291 0.0494 0.0294" pos="0 0 0.0544"/>
 
                 <body name="arm_link_5" pos="-0.002 0 0.13" euler="0 0 2.923426497090502" gravcomp="1">
                   <joint name="joint5" class="arm_roll" axis="0 0 -1" range="0 5.8469"/>
                   <inertial pos="0 0 0" mass="0.587" diaginertia="0.000575 0.000265 0.000555"/>
-                  <geom name="palm_visual" class="visual" type="box" size="0.025 0.047 0.027"
-                    material="youbot_dark"/>
-                  <geom name="finger_rail_visual" class="visual" type="box" size="0.012 0.04 0.0095"
-                    pos="0.004 0 0.0365" material="youbot_metal"/>
-                  <geom name="palm_collision" class="robot_touching_all" type="box" size="0.025 0.047 0.027"/>
-                  <site name="tcp" pos="0 0 0.0875"/>
+                  <geom name="palm_visual" class="visual" type="box" size="0.0265 0.0482 0.0389"
+                    pos="0.003 0 -0.0064" material="youbot_dark"/>
+                  <geom name="palm_collision" class="robot_touching_all" type="box"
+                    size="0.0265 0.0482 0.0389" pos="0.003 0 -0.0064"/>
+                  <site name="tcp" pos="0 0 0.0564"/>
 
                   <body name="finger_left" pos="0.004 0.008 0.046" gravcomp="1">
                     <joint name="finger_left" class="finger" axis="0 1 0"/>
-                    <inertial pos="0 0.002 0.0415" mass="0.05" diaginertia="1.05e-5 9.6e-6 2.5e-6"/>
-                    <geom name="finger_left_root_visual" class="visual" type="box" size="0.006 0.004 0.00925"
-                      pos="0 0.008 0.00925" material="youbot_metal"/>
-                    <geom name="finger_left_visual" class="visual" type="box" size="0.007 0.01 0.023"
-                      pos="0 0.002 0.0415" material="youbot_metal"/>
-                    <geom name="finger_left_collision" class="collision_finger" size="0.007 0.01 0.023"
-                      pos="0 0.002 0.0415"/>
+                    <inertial pos="0 0.0015 0.0104" mass="0.05" diaginertia="9.94e-6 9.25e-6 2.32e-6"/>
+                    <geom name="finger_left_visual" class="visual" type="box" size="0.007 0.0095 0.0225"
+                      pos="0 0.0015 0.0104" material="youbot_metal"/>
+                    <geom name="finger_left_collision" class="collision_finger" size="0.007 0.0095 0.0225"
+                      pos="0 0.0015 0.0104"/>
                   </body>
 
                   <body name="finger_right" pos="0.004 -0.008 0.046" gravcomp="1">
                     <joint name="finger_right" class="finger" axis="0 -1 0"/>
-                    <inertial pos="0 -0.002 0.0415" mass="0.05" diaginertia="1.05e-5 9.6e-6 2.5e-6"/>
-                    <geom name="finger_right_root_visual" class="visual" type="box"
-                      size="0.006 0.004 0.00925" pos="0 -0.008 0.00925" material="youbot_metal"/>
-                    <geom name="finger_right_visual" class="visual" type="box" size="0.007 0.01 0.023"
-                      pos="0 -0.002 0.0415" material="youbot_metal"/>
-                    <geom name="finger_right_collision" class="collision_finger" size="0.007 0.01 0.023"
-                      pos="0 -0.002 0.0415"/>
+                    <inertial pos="0 -0.0015 0.0104" mass="0.05" diaginertia="9.94e-6 9.25e-6 2.32e-6"/>
+                    <geom name="finger_right_visual" class="visual" type="box" size="0.007 0.0095 0.0225"
+                      pos="0 -0.0015 0.0104" material="youbot_metal"/>
+                    <geom name="finger_right_collision" class="collision_finger" size="0.007 0.0095 0.0225"
+                      pos="0 -0.0015 0.0104"/>
                   </body>
                 </body>
               </body>

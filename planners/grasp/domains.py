@@ -536,13 +536,16 @@ def default_cache_dir() -> Path:
 
 
 def cache_key(task: Task, params: DomainParams, salt: str = "") -> str:
-    from assembly_cell.models import YOUBOT_XML
+    """Hash of everything a domain depends on: the task, the parameters, the robot model and
+    its scene (shapes, TCP, collision classes) and the modules that sample and check values."""
+    from assembly_cell import models
 
     h = hashlib.sha256()
     h.update(dumps_task(task).encode())
     h.update(json.dumps(asdict(params), sort_keys=True).encode())
     h.update(f"{DOMAIN_FORMAT}:{salt}".encode())
-    h.update(YOUBOT_XML.read_bytes())
+    h.update(models.YOUBOT_XML.read_bytes())
+    h.update(models.YOUBOT_SCENE_XML.read_bytes())
     modules = (
         kinematics,
         statics,
