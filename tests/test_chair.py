@@ -1,5 +1,6 @@
-"""The chairs' last operation: why a plan without regrasps exists in simple-chair and chair but not
-in chair-regrasp, from the geometry and from a complete search of add_left."""
+"""The chairs' last operation: why a plan without regrasps exists in simple-chair but not in
+chair-regrasp or (with the real wrist) chair, from the geometry and from a complete search of
+add_left."""
 
 import itertools
 import math
@@ -27,7 +28,7 @@ def tasks():
 def built(tasks, tmp_path_factory):
     """(task, checker, domains) per chair task, domains built once into a private cache, with
     the arm-strength check relaxed: the chairs are the paper's one-holder tasks, which the real
-    arm's efforts do not allow (tests/test_execution_regression.py asserts that)."""
+    arm's efforts allow only in part (tests/test_execution_regression.py)."""
     cache = DomainCache(tmp_path_factory.mktemp("chair-domains"))
     out = {}
     for name, task in tasks.items():
@@ -136,12 +137,18 @@ def test_no_plan_without_regrasps_in_chair_regrasp(built):
     assert found is not None and {v.assembly for v in found} == set(three.operations[-1].inputs)
 
 
-def test_chair_has_a_plan_without_regrasps(built):
-    task, checker, domains = built["chair"]
-    found = zero_regrasp_assignment(task, checker, domains)
-    assert found is not None and {v.assembly for v in found} == set(task.operations[-1].inputs)
-    frame = next(v for v in found if v.assembly == "seat_frame")
-    assert domains[frame].labels[found[frame]].part == "back"
+def test_chair_regrasps_fastener3_with_the_real_wrist(built):
+    """fastener3 reaches add_left horizontally from the front; beside the left side only two
+    of its grasps (40 and 41, not its pegs) leave room for the real wrist (98.7 mm across), and
+    neither is one it can be picked from the floor with: no plan of chair is without regrasps
+    (the exact planner's bound is 2)."""
+    task, _, domains = built["chair"]
+    k = len(task.sequence) - 1
+    at_add_left = domains[Variable(k, "fastener3")]
+    assert {lab.grasp for lab in at_add_left.labels} == {40, 41}
+    assert carried(task, domains, k, "fastener3") == set()
+    for a in ("seat_frame", "left_side", "fastener4"):
+        assert carried(task, domains, k, a), a
 
 
 def zero_regrasp_counts(task, checker, domains) -> tuple[int, int, int, dict[str, int]]:
@@ -160,8 +167,9 @@ def zero_regrasp_counts(task, checker, domains) -> tuple[int, int, int, dict[str
             [
                 [not checker.robots_collide(da.configs[i], db.configs[j]) for j in values[b]]
                 for i in values[a]
-            ]
-        )
+            ],
+            dtype=bool,
+        ).reshape(len(values[a]), len(values[b]))
     a0, a1, a2, a3 = inputs
     by_part: dict[str, int] = {}
     labels = domains[Variable(k, a0)].labels
@@ -178,9 +186,14 @@ def zero_regrasp_counts(task, checker, domains) -> tuple[int, int, int, dict[str
 
 def test_zero_regrasp_assignments_of_the_last_operation_counted(built):
     """How common plans without regrasps are at add_left (the measurement behind
-    docs/results-table1.md): common, and every one holds the frame by the back's peg."""
+    docs/results-table1.md, made with the earlier, narrower model: 6711316 of 11089640
+    carried assignments): none now, since fastener3 carries no grasp into it; all assignments
+    417 x 275 x 15 x 110 (the four domains' sizes)."""
     task, checker, domains = built["chair"]
-    assert task.sequence[-1].inputs == ("seat_frame", "left_side", "fastener3", "fastener4")
+    inputs = task.sequence[-1].inputs
+    assert inputs == ("seat_frame", "left_side", "fastener3", "fastener4")
+    k = len(task.sequence) - 1
+    assert [len(domains[Variable(k, a)]) for a in inputs] == [417, 275, 15, 110]
     found, carried_total, everything, by_part = zero_regrasp_counts(task, checker, domains)
-    assert (found, carried_total, everything) == (6711316, 11089640, 90302940)
-    assert {part for part, n in by_part.items() if n} == {"back"}
+    assert (found, carried_total, everything) == (0, 0, 417 * 275 * 15 * 110)
+    assert not any(by_part.values())

@@ -21,6 +21,7 @@ from assembly_cell.planners.grasp.config import PlanningConfig
 from assembly_cell.planners.grasp.csp import Variable
 from assembly_cell.planners.grasp.domains import DomainCache, DomainParams, handoff_frames
 from assembly_cell.planners.grasp.plan_file import HandoffStep, Holding, LinkState
+from assembly_cell.planners.grasp.planning import plan_task
 from assembly_cell.planners.motion.planning import time_parameterize
 from assembly_cell.planners.pipeline import CellSession, execute_plan, prepare, run_task
 from assembly_cell.planners.results import judge_record
@@ -106,19 +107,27 @@ def test_grid_2x2_is_beyond_one_real_arm(cache):
     assert "holder swaps are not scheduled yet" in run.execution.failure
 
 
-@pytest.mark.parametrize("name", ["simple-chair", "chair"])
-def test_chairs_are_beyond_one_real_arm(name, cache):
-    """At the real efforts the chair's right frame (side, back and fastener, 0.235 kg) cannot
-    be held by one arm within 95% of its joints' efforts at the seat operation except in a few
-    configurations, none of them compatible with the seat's and the fastener's holders: the
-    plan fails before physics, naming that operation (several holders are another issue)."""
-    task = builtin_task(name)
-    with pytest.raises(InfeasibleError, match="right_frame"):
-        run_task(task, PLANNING, cache=cache)
+def test_chair_is_beyond_one_real_arm(cache):
+    """At the real efforts and with the real wrist, chair's last operation (add_left, op 10)
+    has no collision-free assignment within 95% of the joints' efforts: the plan fails before
+    physics, naming that operation (several holders are another issue)."""
+    with pytest.raises(InfeasibleError, match="operation 10 .*fastener3"):
+        run_task(builtin_task("chair"), PLANNING, cache=cache)
+
+
+def test_simple_chair_plans_at_the_real_efforts(cache):
+    """With the real TCP (31 mm closer to the wrist than the model's earlier one) one arm holds
+    simple-chair's right frame (0.235 kg) at the seat operation within 95% of its efforts in a
+    few configurations: the plan regrasps (a hand-off), though most of the frame's reachable
+    configurations are overloaded. (Its physics run stops in motion planning of that hand-off:
+    models/youbot/README.md.)"""
+    task = builtin_task("simple-chair")
     session = CellSession(task)
+    planned = plan_task(task, session.checker, PLANNING, cache=cache)
+    assert planned.plan.regrasps >= 1
     domains = cache.domains(task, session.checker, DomainParams())
     frame = next(d for v, d in domains.items() if v.assembly == "right_frame")
-    assert frame.stats.overloaded > frame.stats.kept
+    assert frame.stats.overloaded > frame.stats.kept > 0
 
 
 def forced_handoff_plan(task, plan, session, cache, assembly="riser1"):

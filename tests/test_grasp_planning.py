@@ -241,13 +241,16 @@ def test_naive_finds_the_zero_regrasp_plan_of_simple_chair(cache):
 
 @pytest.fixture(scope="module")
 def stairs9(cache):
-    """Issue 4's case: Algorithm 1's first plan on stairs-9 (seed 0) regrasps the partial
-    staircase stairs8 (17 plates) between step8 and step9; Algorithm 2 for that link only."""
+    """Issue 4's case: Algorithm 1's first plan on stairs-9 (seed 5) regrasps the partial
+    staircase stairs8 (17 plates) between step8 and step9; Algorithm 2 for that link only.
+    (Seed 5, not 0: with the real gripper's grasps, seed 0's team at step8 has a grasp that
+    carries stairs8 within 1 N m (0.59), which is not the case under test; seed 5's least is
+    1.50 N m.)"""
     task = builtin_task("stairs-9")
     checker = CollisionChecker(World(task))
-    domains = shuffled(cache.domains(task, checker, STRENGTH_RELAXED), 0)
+    domains = shuffled(cache.domains(task, checker, STRENGTH_RELAXED), 5)
     problem = build_problem(task, domains, checker)
-    first = anytime(problem, patience=0.0, seed=0)
+    first = anytime(problem, patience=0.0, seed=5)
     csp, assignment = problem.csp, first.require()
     values = holdings(csp, domains, assignment)
     lid = next(i for i, lk in enumerate(csp.links) if lk.target.assembly == "stairs8")
