@@ -1,7 +1,7 @@
 """Grasps of parts: explicit ones from the task, or generated on thin edges and pegs; stability.
 
 A grasp is the TCP pose in the part frame: z the approach (palm to fingertips), y the closing
-direction, the TCP midway between the fingertips. The YouBot's fingers open 0 to 23 mm, so only
+direction, the TCP midway along the finger pads. The YouBot's fingers open 0 to 23 mm, so only
 features at most 20 mm thick are grasped:
 
 - box plates (smallest full size <= 20 mm): along every edge of the broad face, every `spacing`

@@ -56,7 +56,7 @@ def test_ctrl_c_says_what_happens_and_a_second_one_ends_at_once_writing_nothing(
     the process ends within a second, exit 130, no plan file, saying nothing was written."""
     out = tmp_path / "plan.json"
     process = subprocess.Popen(
-        [*CLI, "plan", "grid-2x2", "--out", str(out), "--patience", "60"],
+        [*CLI, "plan", "stairs-9", "--out", str(out), "--patience", "60"],
         stderr=subprocess.PIPE,
         text=True,
     )

@@ -90,21 +90,16 @@ def test_stairs_2_is_built(stairs):
     }
 
 
-# grid-2x2 as `assembly-cell run grid-2x2 --patience 3` (12 regrasps, about 20 hand-offs at
-# 80 N m arms) does not execute at the real efforts: no robot can give or take the 0.34 kg
-# structure of three cells, grid_3, at any carry frame within 95% of the efforts, so it is
-# regrasped by a holder swap at the former operation's site, which the scheduler does not
-# carry out yet: the run stops before physics, saying so.
+# grid-2x2 with the real links: its last operation (op 19: grid_3 and the four plates of cell
+# 1_1, five robots around one cell) has no collision-free assignment (measured also with
+# `plan grid-2x2 --base-samples 72`); the narrower model planned it with a holder swap.
 GRID_PLANNING = replace(PLANNING, patience_s=3.0)
 
 
 @pytest.mark.slow
 def test_grid_2x2_is_beyond_one_real_arm(cache):
-    run = run_task(builtin_task("grid-2x2"), GRID_PLANNING, cache=cache)
-    assert run.planning is not None and run.planning.plan.regrasps > 0
-    assert not run.execution.success and run.execution.steps == 0
-    assert "'grid_3' by a holder swap" in run.execution.failure
-    assert "holder swaps are not scheduled yet" in run.execution.failure
+    with pytest.raises(InfeasibleError, match="operation 19 .*grid_3"):
+        run_task(builtin_task("grid-2x2"), GRID_PLANNING, cache=cache)
 
 
 def test_chair_is_beyond_one_real_arm(cache):
