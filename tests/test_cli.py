@@ -306,10 +306,10 @@ def test_backtracking_says_whether_it_proved_optimality(tmp_path, capsys):
 
 
 def test_the_arm_strength_check_is_relaxed_only_on_request_and_labelled(tmp_path, capsys):
-    """The paper's one-holder simple chair is beyond the real arm's efforts (exit 1, nothing
+    """The paper's one-holder chair is beyond the real arm's efforts (exit 1, nothing
     written); `--effort-fraction` relaxes the check and the report says so."""
     out, report = tmp_path / "plan.json", tmp_path / "report.json"
-    argv = ["plan", "simple-chair", "--out", str(out), "--report", str(report), "--patience", "1"]
+    argv = ["plan", "chair", "--out", str(out), "--report", str(report), "--patience", "1"]
     assert main(argv) == 1
     assert not out.exists() and not report.exists()
     assert main([*argv, "--effort-fraction", "100"]) == 0

@@ -198,12 +198,14 @@ def chairs(tmp_path_factory):
 
 
 @pytest.mark.parametrize(
-    ("name", "minimum"), [("simple-chair", 0), ("chair", 0), ("chair-regrasp", 1)]
+    ("name", "minimum"), [("simple-chair", 0), ("chair", 2), ("chair-regrasp", 1)]
 )
 def test_chair_tasks_proven_and_verified(chairs, name, minimum):
     task, checker, cache = chairs[name]
-    # At the real arm's strength one holder cannot carry the chairs' right frame (see
+    # At the real arm's strength the chairs plan in part only (see
     # tests/test_execution_regression.py): the paper's one-holder chairs need the check relaxed.
+    # chair needs 2 regrasps with the real wrist (fastener3 keeps no floor grasp into add_left,
+    # tests/test_chair.py); the narrower model planned it with none.
     config = PlanningConfig(planner="exact", domains=DomainParams(effort_fraction=100.0))
     result = plan_task(task, checker, config, cache=cache)
     gp = result.grasp_plan
