@@ -60,6 +60,43 @@ from assembly_cell.scenarios.poses import Pose
 SELF_EXCLUDED_BODY_PAIRS = (FINGER_BODIES,)
 
 
+ROBOT_CLEARANCE_M = 0.003
+"""Two robots' configurations in a plan keep at least this distance (m) between any of their
+geoms: room for what execution adds to a planned configuration (the base's tracking error,
+about 2 mm, and the corrections from sensed poses, measured up to about 6 mm)."""
+
+
+def inflate_geoms(m: mujoco.MjModel, geoms: np.ndarray, by: float) -> None:
+    """Grow primitive geoms by `by` (m) on every side, bounding radii and boxes with them, so
+    that two inflated geoms touch where the real ones come within 2 * `by` (MuJoCo's geom
+    margin is not honoured by every pair's collider: cylinder pairs ignore it). The bodies'
+    compiled bounding-volume boxes grow with them, or the midphase would skip the new
+    contacts."""
+    if by <= 0:
+        return
+    geoms = np.asarray(geoms, dtype=int)
+    kinds = m.geom_type[geoms]
+    grow = {
+        int(mujoco.mjtGeom.mjGEOM_BOX): 3,
+        int(mujoco.mjtGeom.mjGEOM_CYLINDER): 2,
+        int(mujoco.mjtGeom.mjGEOM_CAPSULE): 1,
+        int(mujoco.mjtGeom.mjGEOM_SPHERE): 1,
+        int(mujoco.mjtGeom.mjGEOM_ELLIPSOID): 3,
+    }
+    for g, kind in zip(geoms, kinds, strict=True):
+        n = grow.get(int(kind))
+        if n is None:
+            raise InputError(f"geom {m.geom(int(g)).name!r}: only primitive robot geoms inflate")
+        m.geom_size[g, :n] += by
+    m.geom_rbound[geoms] += by * math.sqrt(3.0)
+    m.geom_aabb[geoms, 3:] += by
+    bodies = np.unique(m.geom_bodyid[geoms])
+    for b in bodies:
+        first, count = int(m.body_bvhadr[b]), int(m.body_bvhnum[b])
+        if first >= 0:
+            m.bvh_aabb[first : first + count, 3:] += by
+
+
 class CollisionChecker:
     """MuJoCo contact queries for planners; counts its queries in `counts` / `checks`.
 
@@ -101,6 +138,7 @@ class CollisionChecker:
         set_bits(m, w.robots[0].geom_ids, Bits(PairBit.ROBOT_A, PairBit.ROBOT_B))
         set_bits(m, w.robots[1].geom_ids, Bits(PairBit.ROBOT_B, PairBit.ROBOT_A))
         refresh_body_bits(m)
+        inflate_geoms(m, np.concatenate([r.geom_ids for r in w.robots]), ROBOT_CLEARANCE_M / 2)
         for i in range(2):
             set_robot_configuration(w, i, w.home, FINGER_OPEN)
         self._pair_adr = [r.qpos_adr[:CONFIG_DIM] for r in w.robots]
@@ -199,7 +237,8 @@ class CollisionChecker:
                 dx = dx0 + ax - (cb * xb - sb * yb)
                 dy = dy0 + ay - (sb * xb + cb * yb)
                 dz = za - zb
-                if dx * dx + dy * dy + dz * dz <= (ra + rb) * (ra + rb):
+                reach = ra + rb + ROBOT_CLEARANCE_M
+                if dx * dx + dy * dy + dz * dz <= reach * reach:
                     return True
         return False
 
@@ -208,7 +247,7 @@ class CollisionChecker:
         sa = self.bounds.world_spheres_batch(np.atleast_2d(qa))
         sb = self.bounds.world_spheres_batch(np.atleast_2d(qb))
         diff = sa[:, :, None, :3] - sb[:, None, :, :3]
-        reach = sa[:, :, None, 3] + sb[:, None, :, 3]
+        reach = sa[:, :, None, 3] + sb[:, None, :, 3] + ROBOT_CLEARANCE_M
         return np.any(np.sum(diff * diff, axis=-1) <= reach * reach, axis=(1, 2))
 
     def robots_collide(self, qa, qb) -> bool:

@@ -21,8 +21,13 @@ import numpy as np
 from assembly_cell.cell.world import CONFIG_DIM, World
 from assembly_cell.scenarios.poses import Pose
 
-IK_ITERATIONS = 30
-IK_DAMPING = 1e-3
+IK_ITERATIONS = 50
+IK_ORIENTATION_DAMPING = 0.1
+"""Damping (rad^2) of the orientation task: measured on the corrections of a noisy
+simple-chair run, 0.1 keeps every correction's base shift under 20 mm (1e-3 moved a base
+up to 0.13 m chasing a 0.3 degree tilt the arm cannot take) at a residual under 0.3 degrees."""
+IK_JOINT_WEIGHTS = np.array([0.3, 0.3, 0.5, 1.0, 1.0, 1.0, 1.0, 1.0])
+"""How readily the IK moves each configuration joint (x, y, yaw, q1..q5): the base less."""
 IK_TOLERANCE_M = 1e-5
 IK_TOLERANCE_RAD = 0.02
 """The 5-joint arm cannot tilt its gripper out of the arm's plane: what is left of a sensed
@@ -68,26 +73,47 @@ class GripperIK:
         return Pose(self.d.xpos[r.arm_link_5].copy(), self.d.xquat[r.arm_link_5].copy())
 
     def solve(self, robot: int, q: np.ndarray, target: Pose) -> np.ndarray | None:
-        """The configuration near q whose gripper is at `target` (damped least squares); None
-        unless within 0.01 mm and `IK_TOLERANCE_RAD` (the 5-joint arm on its 3-joint base
-        cannot reach every orientation) and within the joint ranges."""
+        """The configuration near q whose gripper is at `target`; None unless within
+        `IK_TOLERANCE_M` and `IK_TOLERANCE_RAD` (the 5-joint arm on its 3-joint base cannot
+        reach every orientation) and within the joint ranges.
+
+        Position first, orientation second (task-priority IK on MuJoCo's body Jacobian): the
+        position is solved exactly, the orientation in the position task's null space by damped
+        least squares (`IK_ORIENTATION_DAMPING`), so an orientation the arm cannot take (a tilt
+        out of a vertical approach's plane) leaves a small residual instead of driving the
+        base far away; base joints are weighted by `IK_JOINT_WEIGHTS`."""
         r = self.world.robots[robot]
         dofs = np.asarray(r.dof_adr[:CONFIG_DIM])
         joints = self.m.dof_jntid[dofs]
         lo, hi = self.m.jnt_range[joints, 0], self.m.jnt_range[joints, 1]
         limited = self.m.jnt_limited[joints].astype(bool)
+        weights = np.diag(IK_JOINT_WEIGHTS)
         q = np.array(q, dtype=float)
         err = np.zeros(6)
-        for _ in range(IK_ITERATIONS + 1):
+        for k in range(IK_ITERATIONS + 1):
             now = self.gripper_pose(robot, q)
             err[:3] = target.pos - now.pos
             mujoco.mju_subQuat(err[3:], target.quat, now.quat)
             err[3:] = now.rotation @ err[3:]
+            if k == IK_ITERATIONS:
+                break
             mujoco.mj_comPos(self.m, self.d)
             mujoco.mj_jacBody(self.m, self.d, self.jacp, self.jacr, r.arm_link_5)
-            jac = np.vstack([self.jacp[:, dofs], self.jacr[:, dofs]])
-            step = jac.T @ np.linalg.solve(jac @ jac.T + IK_DAMPING * np.eye(6), err)
-            if np.linalg.norm(step) < 1e-9:
+            jp = self.jacp[:, dofs] @ weights
+            jo = self.jacr[:, dofs] @ weights
+            jp_pinv = jp.T @ np.linalg.inv(jp @ jp.T + 1e-10 * np.eye(3))
+            first = jp_pinv @ err[:3]
+            null = np.eye(CONFIG_DIM) - jp_pinv @ jp
+            a = jo @ null
+            second = (
+                null
+                @ a.T
+                @ np.linalg.solve(
+                    a @ a.T + IK_ORIENTATION_DAMPING * np.eye(3), err[3:] - jo @ first
+                )
+            )
+            step = weights @ (first + second)
+            if np.linalg.norm(step) < 1e-10:
                 break
             q += step
         if np.linalg.norm(err[:3]) > IK_TOLERANCE_M or np.linalg.norm(err[3:]) > IK_TOLERANCE_RAD:

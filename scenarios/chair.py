@@ -1,7 +1,8 @@
 """The chair tasks of the paper (section 6.1, Fig. 5a): "chair", "chair-regrasp", "simple-chair".
 
-Geometry (goal frame at the seat centre, x forward, y left, z up; panels 12 mm foam board, each
-with a 16 mm x 50 mm grasping peg on its outer face, see models/parts/):
+Geometry (goal frame at the seat centre, x forward, y left, z up; panels 12 mm extruded
+polystyrene foam board, 40 kg/m^3, each with a 16 mm x 50 mm grasping peg on its outer face, see
+models/parts/):
 
 - seat 240 x 240 mm, horizontal, peg up 60 mm behind its front edge;
 - left/right sides 280 x 240 mm, vertical, flanking the seat with 1 mm gaps, raised SIDE_RISE =
@@ -53,6 +54,14 @@ seat's robot can carry the frame on: a plan without regrasps exists too.
 without fastener4: 7 parts, 10 operations, the last with 3 robots, team 4. Parts lie on their
 faces, pegs up, 1.2 m apart, clear of the three operation sites; the hand-off pose is between
 the sites at 0.30 m.
+
+Why foam: the chairs are built by one holder per assembly, as in the paper, at the real arm's
+strength. The peg grasps hold the frame with the gripper horizontal, where the arm's own weight
+alone takes a median 69% of joint 4's 2 N m; in 150 kg/m^3 board the right frame (0.235 kg)
+needed at least 92% more at the seat operation, beyond the planner's 95% in all but a few
+configurations, none compatible with the seat's and the bracket's holders. In 40 kg/m^3 XPS the
+whole chair weighs 0.14 kg, the right frame 0.063 kg, and its holds need a median 81% (at most
+87%) of joint 4's effort.
 """
 
 from __future__ import annotations

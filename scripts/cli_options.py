@@ -73,7 +73,7 @@ def add_effort_fraction(p: argparse.ArgumentParser) -> None:
         metavar="F",
         help="largest static torque of any arm joint, as a fraction of its effort, that a "
         f"holding configuration may use (default {DEFAULT_PARAMS.effort_fraction:g}); larger "
-        "values relax the arm-strength check (the paper's one-holder chairs need it), and "
+        "values relax the arm-strength check (heavy one-holder structures need it), and "
         "reports say so",
     )
 

@@ -10,12 +10,10 @@ import pytest
 from assembly_cell.cell.collision import CollisionChecker
 from assembly_cell.cell.world import World, joined_pairs
 from assembly_cell.planners.grasp.csp import Variable
-from assembly_cell.planners.grasp.domains import DomainCache, DomainParams
+from assembly_cell.planners.grasp.domains import DomainCache
 from assembly_cell.scenarios import chair
 from assembly_cell.scenarios.builtin import builtin_task
 from assembly_cell.scenarios.geometry import part_lowest_z
-
-STRENGTH_RELAXED = DomainParams(effort_fraction=100.0)
 
 
 @pytest.fixture(scope="module")
@@ -25,14 +23,13 @@ def tasks():
 
 @pytest.fixture(scope="module")
 def built(tasks, tmp_path_factory):
-    """(task, checker, domains) per chair task, domains built once into a private cache, with
-    the arm-strength check relaxed: the chairs are the paper's one-holder tasks, which the real
-    arm's efforts do not allow (tests/test_execution_regression.py asserts that)."""
+    """(task, checker, domains) per chair task, domains built once into a private cache at the
+    real arm's strength (the foam chairs fit within 95% of its joints' efforts)."""
     cache = DomainCache(tmp_path_factory.mktemp("chair-domains"))
     out = {}
     for name, task in tasks.items():
         checker = CollisionChecker(World(task))
-        out[name] = (task, checker, cache.domains(task, checker, STRENGTH_RELAXED))
+        out[name] = (task, checker, cache.domains(task, checker))
     return out
 
 
@@ -182,5 +179,5 @@ def test_zero_regrasp_assignments_of_the_last_operation_counted(built):
     task, checker, domains = built["chair"]
     assert task.sequence[-1].inputs == ("seat_frame", "left_side", "fastener3", "fastener4")
     found, carried_total, everything, by_part = zero_regrasp_counts(task, checker, domains)
-    assert (found, carried_total, everything) == (6711316, 11089640, 90302940)
+    assert (found, carried_total, everything) == (6700576, 11089640, 90302940)
     assert {part for part, n in by_part.items() if n} == {"back"}

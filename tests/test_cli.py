@@ -306,12 +306,16 @@ def test_backtracking_says_whether_it_proved_optimality(tmp_path, capsys):
 
 
 def test_the_arm_strength_check_is_relaxed_only_on_request_and_labelled(tmp_path, capsys):
-    """The paper's one-holder simple chair is beyond the real arm's efforts (exit 1, nothing
-    written); `--effort-fraction` relaxes the check and the report says so."""
+    """The foam simple chair plans within 95% of the real arm's efforts; a stricter fraction
+    (half the efforts: the arm's own weight alone takes about 69% of joint 4's) fails with
+    nothing written; `--effort-fraction 100` relaxes the check and the report says so."""
     out, report = tmp_path / "plan.json", tmp_path / "report.json"
     argv = ["plan", "simple-chair", "--out", str(out), "--report", str(report), "--patience", "1"]
-    assert main(argv) == 1
+    assert main([*argv, "--effort-fraction", "0.5"]) == 1
     assert not out.exists() and not report.exists()
+    assert main(argv) == 0
+    rep = json.loads(report.read_text())
+    assert (rep["effort_fraction"], rep["stability_relaxed"]) == (0.95, False)
     assert main([*argv, "--effort-fraction", "100"]) == 0
     rep = json.loads(report.read_text())
     assert (rep["effort_fraction"], rep["stability_relaxed"]) == (100.0, True)

@@ -25,6 +25,19 @@ def test_robots_three_metres_apart_are_free(checker, candle):
     assert not checker.may_touch(candle, at(candle, x=3.0))
 
 
+def test_robots_side_by_side_keep_the_clearance(checker, candle):
+    """The wheels (radius 0.0475 m, 0.035 m half-width, axles 0.158 m off the centre line)
+    reach 0.193 m to each side: two robots side by side touch at 0.386 m between their
+    centres, and a plan keeps ROBOT_CLEARANCE_M (3 mm) more."""
+    from assembly_cell.cell.collision import ROBOT_CLEARANCE_M
+
+    assert ROBOT_CLEARANCE_M == pytest.approx(0.003)
+    assert checker.robots_collide(candle, at(candle, y=0.385))
+    assert checker.robots_collide(candle, at(candle, y=0.386 + 0.002))
+    assert not checker.robots_collide(candle, at(candle, y=0.386 + 0.004))
+    assert checker.may_touch(candle, at(candle, y=0.386 + 0.002))
+
+
 def test_overlapping_bases_collide(checker, candle):
     assert checker.robots_collide(candle, at(candle, x=0.3, yaw=0.5))
     assert checker.robots_collide(candle, candle)

@@ -27,6 +27,27 @@ def test_ik_reaches_a_gripper_pose_a_few_millimetres_away(world):
     assert dp < 1e-5 and da < 1e-4
 
 
+def test_a_tilt_the_arm_cannot_take_leaves_a_residual_not_a_far_move(world):
+    """A vertical approach cannot tilt out of the arm's plane (the 5-joint arm and the planar
+    base only turn it about the vertical): asked for a 0.3 degree tilt that way and 4 mm of
+    position, the IK puts the gripper exactly there and keeps the tilt as a residual, moving
+    the base by millimetres (the least-squares IK before moved it 0.13 m)."""
+    ik = GripperIK(world)
+    q = robot_configuration(world, 0)
+    q[3:] = [2.9671, 0.6, -1.6, 2.6, 2.9234]
+    now = ik.gripper_pose(0, q)
+    assert abs(now.rotation[2, 2]) > 0.99  # approach vertical (gripper pointing down)
+    side = np.cross(now.rotation[:, 2], [np.cos(q[2]), np.sin(q[2]), 0.0])
+    side /= np.linalg.norm(side)
+    tilt = Pose(np.zeros(3), np.r_[np.cos(0.0026), np.sin(0.0026) * side])
+    target = Pose(now.pos + [0.003, -0.002, 0.002], (tilt @ Pose(np.zeros(3), now.quat)).quat)
+    solved = ik.solve(0, q, target)
+    assert solved is not None
+    dp, da = ik.gripper_pose(0, solved).distance(target)
+    assert dp < 1e-5 and da < 0.02
+    assert np.linalg.norm(solved[:2] - q[:2]) < 0.01
+
+
 def test_an_unreachable_pose_gives_none(world):
     ik = GripperIK(world)
     q = robot_configuration(world, 0)

@@ -17,7 +17,7 @@ from assembly_cell.planners.grasp.csp import (
     Stop,
     Variable,
 )
-from assembly_cell.planners.grasp.domains import DomainCache, DomainParams
+from assembly_cell.planners.grasp.domains import DomainCache
 from assembly_cell.planners.grasp.exact import ExactPlan, exact
 from assembly_cell.planners.grasp.exact_master import Master
 from assembly_cell.planners.grasp.planning import plan_task, verify_plan
@@ -202,9 +202,7 @@ def chairs(tmp_path_factory):
 )
 def test_chair_tasks_proven_and_verified(chairs, name, minimum):
     task, checker, cache = chairs[name]
-    # At the real arm's strength one holder cannot carry the chairs' right frame (see
-    # tests/test_execution_regression.py): the paper's one-holder chairs need the check relaxed.
-    config = PlanningConfig(planner="exact", domains=DomainParams(effort_fraction=100.0))
+    config = PlanningConfig(planner="exact")
     result = plan_task(task, checker, config, cache=cache)
     gp = result.grasp_plan
     assert gp.stop is Stop.COMPLETE and gp.optimal
@@ -214,4 +212,4 @@ def test_chair_tasks_proven_and_verified(chairs, name, minimum):
     assert (report["planner"], report["lower_bound"], report["optimal"]) == ("exact", minimum, True)
     assert report["bounds_profile"][-1][1:] == [minimum, minimum]
     assert report["regrasps"] == minimum
-    assert report["stability_relaxed"] is True
+    assert report["stability_relaxed"] is False

@@ -19,14 +19,14 @@ from assembly_cell.cell.video import ViewOptions, run_physics
 from assembly_cell.cell.world import set_part_pose
 from assembly_cell.planners.grasp.config import PlanningConfig
 from assembly_cell.planners.grasp.csp import Variable
-from assembly_cell.planners.grasp.domains import DomainCache, DomainParams, handoff_frames
+from assembly_cell.planners.grasp.domains import DomainCache, handoff_frames
 from assembly_cell.planners.grasp.plan_file import HandoffStep, Holding, LinkState
 from assembly_cell.planners.motion.planning import time_parameterize
 from assembly_cell.planners.pipeline import CellSession, execute_plan, prepare, run_task
 from assembly_cell.planners.results import judge_record
 from assembly_cell.planners.scheduling.allocation import Assemble, Pass, busy_profile
 from assembly_cell.scenarios.builtin import builtin_task
-from assembly_cell.scenarios.errors import InfeasibleError, InputError
+from assembly_cell.scenarios.errors import InputError
 from assembly_cell.scenarios.poses import Pose
 
 PLANNING = PlanningConfig(seed=0, patience_s=1.0, time_limit_s=30.0)
@@ -106,19 +106,38 @@ def test_grid_2x2_is_beyond_one_real_arm(cache):
     assert "holder swaps are not scheduled yet" in run.execution.failure
 
 
+CHAIR_NOISE = ExecutionParams(
+    noise_seed=0,
+    part_noise_m=0.003,
+    part_noise_deg=2.0,
+    sensor_noise_m=0.0005,
+    sensor_noise_deg=0.3,
+    base_noise_m=0.002,
+    base_noise_deg=0.2,
+)
+"""The documented default noise (docs/robustness.md), seed 0."""
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["simple-chair", "chair"])
-def test_chairs_are_beyond_one_real_arm(name, cache):
-    """At the real efforts the chair's right frame (side, back and fastener, 0.235 kg) cannot
-    be held by one arm within 95% of its joints' efforts at the seat operation except in a few
-    configurations, none of them compatible with the seat's and the fastener's holders: the
-    plan fails before physics, naming that operation (several holders are another issue)."""
+def test_foam_chairs_are_built_at_the_real_strength_under_noise(name, cache):
+    """The chairs (12 mm XPS foam, 0.14 kg in all) plan within 95% of the real arm's efforts
+    without a regrasp and are built under the default noise: every grasp welded where the part
+    really was, every fasten within 5 mm and 3 degrees before its weld, no robot touching
+    another. Measured (seed 0): fasten misalignments at most 1.9 mm (simple-chair) and 2.8 mm
+    (chair); the grasp approaches corrected from sensed poses."""
     task = builtin_task(name)
-    with pytest.raises(InfeasibleError, match="right_frame"):
-        run_task(task, PLANNING, cache=cache)
     session = CellSession(task)
-    domains = cache.domains(task, session.checker, DomainParams())
-    frame = next(d for v, d in domains.items() if v.assembly == "right_frame")
-    assert frame.stats.overloaded > frame.stats.kept
+    run = run_task(task, PLANNING, session=session, cache=cache)
+    assert run.planning.plan.regrasps == 0
+    record = execute_schedule(session.world, run.schedule.schedule, CHAIR_NOISE)
+    result = judge_record(task, record, run.schedule, run.allocation)
+    assert_built(result)
+    assert len(result.fasten_errors) == len(session.world.joint_pairs)
+    worst = max(e[2] for e in result.fasten_errors)
+    assert 0.0005 < worst < 0.004  # the noise shows, the corrections keep it small
+    assert {kind for _, kind, _ in record.corrections} >= {"grasp", "mate"}
+    assert max(shift for _, _, shift in record.corrections) < 0.03
 
 
 def forced_handoff_plan(task, plan, session, cache, assembly="riser1"):

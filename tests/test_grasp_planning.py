@@ -186,9 +186,9 @@ def test_a_plan_with_colliding_configurations_fails_verification(stairs2, regras
 
 
 STRENGTH_RELAXED = DomainParams(effort_fraction=100.0)
-"""The domains without the arm-joint effort check: at the real efforts the simple chair and
-stairs-9's long partial staircases do not plan with one holder (models/youbot/README.md); the
-tests using this are about the search on those problems, not about the robot."""
+"""The domains without the arm-joint effort check: at the real efforts stairs-9's long partial
+staircases do not plan with one holder (models/youbot/README.md); the tests using this are
+about the hand-off search on that problem, not about the robot."""
 
 
 def test_anytime_profile_never_increases_on_simple_chair(cache):
@@ -199,7 +199,7 @@ def test_anytime_profile_never_increases_on_simple_chair(cache):
             result = plan_task(
                 task,
                 checker,
-                PlanningConfig(seed=seed, patience_s=1.0, domains=STRENGTH_RELAXED),
+                PlanningConfig(seed=seed, patience_s=1.0),
                 cache=cache,
             )
         except Exception as exc:  # Algorithm 2 may fail; Algorithm 1's profile is what is tested
@@ -232,7 +232,7 @@ def test_naive_finds_the_zero_regrasp_plan_of_simple_chair(cache):
     result = plan_task(
         task,
         checker,
-        PlanningConfig(planner="naive", seed=0, time_limit_s=120.0, domains=STRENGTH_RELAXED),
+        PlanningConfig(planner="naive", seed=0, time_limit_s=120.0),
         cache=cache,
     )
     assert result.plan.regrasps == 0 and result.plan.handoffs == 0

@@ -1,5 +1,5 @@
 <mujoco model="chair_seat">
-  <!-- Chair seat: 240 x 240 x 12 mm foam-core board (150 kg/m^3). -->
+  <!-- Chair seat: 240 x 240 x 12 mm extruded polystyrene (XPS) foam board (40 kg/m^3, the light end of building insulation board; see scenarios/chair.py for why). -->
   <!-- Part frame at the plate centre; the grasping peg (16 mm diameter, 50 mm long) stands on
        the +z face 60 mm behind the front (+x) edge, so the part lies on its -z face with the peg
        up, to be picked from above, and a robot in front of the chair reaches it from above.
@@ -7,8 +7,8 @@
        of mass from it. -->
   <worldbody>
     <body name="chair_seat">
-      <geom name="chair_seat_plate" type="box" size="0.12 0.12 0.006" pos="0 0 0" density="150" rgba="0.80 0.62 0.40 1"/>
-      <geom name="chair_seat_peg" type="cylinder" size="0.008 0.025" pos="0.06 0 0.031" density="150" rgba="0.80 0.62 0.40 1"/>
+      <geom name="chair_seat_plate" type="box" size="0.12 0.12 0.006" pos="0 0 0" density="40" rgba="0.80 0.62 0.40 1"/>
+      <geom name="chair_seat_peg" type="cylinder" size="0.008 0.025" pos="0.06 0 0.031" density="40" rgba="0.80 0.62 0.40 1"/>
     </body>
   </worldbody>
 </mujoco>

@@ -1,5 +1,5 @@
 <mujoco model="fastener">
-  <!-- Fastener: an angle bracket (cleat) 120 mm long, 12 mm foam-core board (150 kg/m^3). -->
+  <!-- Fastener: an angle bracket (cleat) 120 mm long, 12 mm extruded polystyrene (XPS) foam board (40 kg/m^3, the light end of building insulation board; see scenarios/chair.py for why). -->
   <!-- Part frame at the centre of the foot (120 x 60 x 12 mm, lying on the floor on its -z face).
        The web (120 x 12 x 40 mm) stands on the foot's +y edge: in the goal its +y face is pressed
        onto a chair side's outer face, the foot sticking out horizontally below it. Two grasping
@@ -10,10 +10,10 @@
        scenarios.parts_library derives mass and centre of mass from it. -->
   <worldbody>
     <body name="fastener">
-      <geom name="fastener_foot" type="box" size="0.06 0.03 0.006" pos="0 0 0" density="150" rgba="0.55 0.55 0.60 1"/>
-      <geom name="fastener_web" type="box" size="0.06 0.006 0.02" pos="0 0.024 0.026" density="150" rgba="0.55 0.55 0.60 1"/>
-      <geom name="fastener_peg_front" type="cylinder" size="0.008 0.025" pos="0.045 -0.012 0.031" density="150" rgba="0.55 0.55 0.60 1"/>
-      <geom name="fastener_peg_back" type="cylinder" size="0.008 0.025" pos="-0.045 -0.012 0.031" density="150" rgba="0.55 0.55 0.60 1"/>
+      <geom name="fastener_foot" type="box" size="0.06 0.03 0.006" pos="0 0 0" density="40" rgba="0.55 0.55 0.60 1"/>
+      <geom name="fastener_web" type="box" size="0.06 0.006 0.02" pos="0 0.024 0.026" density="40" rgba="0.55 0.55 0.60 1"/>
+      <geom name="fastener_peg_front" type="cylinder" size="0.008 0.025" pos="0.045 -0.012 0.031" density="40" rgba="0.55 0.55 0.60 1"/>
+      <geom name="fastener_peg_back" type="cylinder" size="0.008 0.025" pos="-0.045 -0.012 0.031" density="40" rgba="0.55 0.55 0.60 1"/>
     </body>
   </worldbody>
 </mujoco>
