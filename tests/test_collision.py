@@ -31,7 +31,7 @@ def test_robots_side_by_side_keep_the_clearance(checker, candle):
     centres, and a plan keeps ROBOT_CLEARANCE_M (3 mm) more."""
     from assembly_cell.cell.collision import ROBOT_CLEARANCE_M
 
-    assert ROBOT_CLEARANCE_M == pytest.approx(0.003)
+    assert ROBOT_CLEARANCE_M == 0.003
     assert checker.robots_collide(candle, at(candle, y=0.385))
     assert checker.robots_collide(candle, at(candle, y=0.386 + 0.002))
     assert not checker.robots_collide(candle, at(candle, y=0.386 + 0.004))
