@@ -1,7 +1,8 @@
 """The chair tasks of the paper (section 6.1, Fig. 5a): "chair", "chair-regrasp", "simple-chair".
 
-Geometry (goal frame at the seat centre, x forward, y left, z up; panels 12 mm foam board, each
-with a 16 mm x 50 mm grasping peg on its outer face, see models/parts/):
+Geometry (goal frame at the seat centre, x forward, y left, z up; panels 12 mm extruded
+polystyrene foam board, 40 kg/m^3, each with a 16 mm x 50 mm grasping peg on its outer face, see
+models/parts/):
 
 - seat 240 x 240 mm, horizontal, peg up 60 mm behind its front edge;
 - left/right sides 280 x 240 mm, vertical, flanking the seat with 1 mm gaps, raised SIDE_RISE =
@@ -45,14 +46,27 @@ must first exhaust every plan without a regrasp, runs out of time.
 "chair" moves the two brackets of add_left out of those two conflicts: fastener3 is reached
 from the front, horizontally, so the back's robot keeps the space behind the frame; fastener4
 sits in the near corner of the low right side, where its robot reaches it without leaning over
-the frame (20 configurations). The zero-regrasp plan holds the frame by the back's peg all the
-way (fastener4's robot still crowds out the seat's). Without fastener4 (simple-chair) the
+the frame (20 configurations). With the earlier, narrower wrist model a zero-regrasp plan held
+the frame by the back's peg all the way (fastener4's robot still crowds out the seat's); with
+the real wrist fastener3 must be regrasped (below). Without fastener4 (simple-chair) the
 seat's robot can carry the frame on: a plan without regrasps exists too.
 
 "chair" and "chair-regrasp": 8 parts, 11 operations, team 5; "simple-chair" is chair-regrasp
 without fastener4: 7 parts, 10 operations, the last with 3 robots, team 4. Parts lie on their
 faces, pegs up, 1.2 m apart, clear of the three operation sites; the hand-off pose is between
 the sites at 0.30 m.
+
+Why foam: the chairs are built by one holder per assembly, as in the paper, at the real arm's
+strength. The peg grasps hold the frame with the gripper horizontal, where the arm's own weight
+alone takes a median 67% of joint 4's 2 N m. In 150 kg/m^3 board (a right frame of 0.235 kg)
+most of the frame's configurations at the seat operation were beyond the planner's 95% (323 of
+445), so simple-chair needed a regrasp, and chair's last operation had no assignment within
+95%. In 40 kg/m^3 XPS the whole chair weighs 0.14 kg, the right frame 0.063 kg, and its holds
+need a median 79% of the most loaded joint's effort.
+
+With the real wrist (98.7 mm wide along its pitch axis, models/youbot/README.md) fastener3 keeps
+none of its floor-pick grasps into add_left, so "chair" needs two regrasps (the exact planner
+proves it); "simple-chair" keeps its plan without regrasps.
 """
 
 from __future__ import annotations

@@ -11,12 +11,10 @@ import pytest
 from assembly_cell.cell.collision import CollisionChecker
 from assembly_cell.cell.world import World, joined_pairs
 from assembly_cell.planners.grasp.csp import Variable
-from assembly_cell.planners.grasp.domains import DomainCache, DomainParams
+from assembly_cell.planners.grasp.domains import DomainCache
 from assembly_cell.scenarios import chair
 from assembly_cell.scenarios.builtin import builtin_task
 from assembly_cell.scenarios.geometry import part_lowest_z
-
-STRENGTH_RELAXED = DomainParams(effort_fraction=100.0)
 
 
 @pytest.fixture(scope="module")
@@ -33,7 +31,7 @@ def built(tasks, tmp_path_factory):
     out = {}
     for name, task in tasks.items():
         checker = CollisionChecker(World(task))
-        out[name] = (task, checker, cache.domains(task, checker, STRENGTH_RELAXED))
+        out[name] = (task, checker, cache.domains(task, checker))
     return out
 
 

@@ -27,6 +27,38 @@ def test_ik_reaches_a_gripper_pose_a_few_millimetres_away(world):
     assert dp < 1e-5 and da < 1e-4
 
 
+def test_a_tilt_the_arm_cannot_take_leaves_a_residual_not_a_far_move():
+    """The approach of a bracket pick recorded in a noisy simple-chair run (noise seed 0): the
+    gripper points almost straight down, and the sensed pose asks for 4.4 mm and a 0.5 degree
+    turn, partly a tilt out of the arm's plane that the 5-joint arm on its planar base cannot
+    take. The least-squares IK gave up on it (30 iterations) or, run longer, moved the base
+    0.22 m; the position-first IK puts the gripper exactly there, leaves the tilt as a
+    0.29 degree residual and moves the base by 5.3 mm."""
+    world = World(builtin_task("simple-chair"))
+    ik = GripperIK(world)
+    q = np.array(
+        [
+            2.251857294,
+            0.429948394,
+            -1.158784246,
+            2.967059728,
+            2.396412373,
+            -2.052213031,
+            3.172639101,
+            4.867608907,
+        ]
+    )
+    target = Pose(
+        [2.444614218, -0.007673659, 0.134039809], [0.00260278, -0.38227314, 0.92403778, -0.00382663]
+    )
+    assert ik.gripper_pose(1, q).rotation[2, 2] < -0.99  # pointing down
+    solved = ik.solve(1, q, target)
+    assert solved is not None
+    dp, da = ik.gripper_pose(1, solved).distance(target)
+    assert dp < 1e-5 and 0.001 < da < 0.006
+    assert np.linalg.norm(solved[:2] - q[:2]) < 0.01
+
+
 def test_an_unreachable_pose_gives_none(world):
     ik = GripperIK(world)
     q = robot_configuration(world, 0)
