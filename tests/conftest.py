@@ -1,5 +1,14 @@
 """Shared fixtures: small composed worlds, a collision checker and a stairs-2 schedule, built once
-per session."""
+per session, and one domain cache for the whole run.
+
+The suite runs in parallel (pytest-xdist, docs/development.md): every worker is its own session,
+so session fixtures are built once per worker; their expensive part, the domains, goes to one
+cache directory shared by every worker of the run (entries are written atomically, keyed by
+content, so a worker reads another's entry or builds the same one itself).
+"""
+
+import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -31,6 +40,48 @@ def block_part(name: str = "block", pos=(1.5, 0.0, 0.02)) -> Part:
     return Part(name, 0.05, (Geom("box", [0.02, 0.008, 0.02]),), Pose(pos))
 
 
+@pytest.hookimpl(tryfirst=True)
+def pytest_cmdline_main(config):
+    """By default the suite runs in parallel, one worker per core, each taking whole modules
+    (`-n auto --dist loadfile`); `-n N` chooses, `-n 0` or `-p no:xdist` runs in one process."""
+    xdist = config.pluginmanager.has_plugin("xdist")
+    if xdist and config.option.numprocesses is None and "PYTEST_XDIST_WORKER" not in os.environ:
+        config.option.numprocesses = "auto"
+        if config.option.dist == "no":
+            config.option.dist = "loadfile"
+
+
+def run_directory(tmp_path_factory) -> Path:
+    """A temporary directory shared by every worker of this run (each pytest-xdist worker has its
+    own base directory, popen-gwN, inside the run's)."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+
+
+@pytest.fixture(scope="session")
+def domain_directory(tmp_path_factory) -> Path:
+    """The run's domain cache directory: domains built by one test, module or worker are read
+    by the others instead of being built again (the user's own cache is never used)."""
+    directory = run_directory(tmp_path_factory) / "domains"
+    directory.mkdir(exist_ok=True)
+    return directory
+
+
+@pytest.fixture(scope="session", autouse=True)
+def run_domain_cache(domain_directory):
+    """Every DomainCache() and every command the tests start use the run's domain directory
+    (a test may still point ASSEMBLY_CELL_CACHE elsewhere with monkeypatch)."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("ASSEMBLY_CELL_CACHE", str(domain_directory))
+        yield domain_directory
+
+
+@pytest.fixture(scope="session")
+def domain_cache(domain_directory) -> DomainCache:
+    """A DomainCache over the run's domain directory."""
+    return DomainCache(domain_directory)
+
+
 @pytest.fixture(scope="session")
 def parts() -> tuple[Part, ...]:
     return (plate_part(), block_part())
@@ -53,18 +104,15 @@ def candle() -> np.ndarray:
 
 
 @pytest.fixture(scope="session")
-def planned(tmp_path_factory):
+def planned(domain_cache):
     """A stairs-2 plan and its schedule (no physics); domains shared with the regressions."""
     task = builtin_task("stairs-2")
     session = CellSession(task)
-    directory = tmp_path_factory.getbasetemp() / "execution-domains"
-    directory.mkdir(exist_ok=True)
-    cache = DomainCache(directory)
     result = plan_task(
         task,
         session.checker,
         PlanningConfig(seed=0, patience_s=1.0, time_limit_s=30.0),
-        cache=cache,
+        cache=domain_cache,
     )
     plan = result.plan
     allocation = allocate(task, plan)
@@ -78,3 +126,24 @@ def flat(steps):
     for s in steps:
         out.extend(s.moves if isinstance(s, Parallel) else (s,))
     return out
+
+
+SLOW_MODULES_FIRST = (
+    "test_execution_regression.py",
+    "test_cli.py",
+    "test_grasp_planning.py",
+    "test_domains.py",
+    "test_cli_process.py",
+    "test_notebooks.py",
+    "test_ompl_tooling.py",
+    "test_chair.py",
+)
+"""The modules that take longest (tens of seconds each, measured), run first: in a parallel run,
+where each worker takes a whole module at a time (--dist loadfile), the longest first keep the
+workers busy to the end instead of one finishing a long module alone."""
+
+
+def pytest_collection_modifyitems(items):
+    """The slow modules first, in SLOW_MODULES_FIRST's order; every module's own order kept."""
+    rank = {name: k for k, name in enumerate(SLOW_MODULES_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))

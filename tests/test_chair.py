@@ -10,7 +10,7 @@ import pytest
 from assembly_cell.cell.collision import CollisionChecker
 from assembly_cell.cell.world import World, joined_pairs
 from assembly_cell.planners.grasp.csp import Variable
-from assembly_cell.planners.grasp.domains import DomainCache, DomainParams
+from assembly_cell.planners.grasp.domains import DomainParams
 from assembly_cell.scenarios import chair
 from assembly_cell.scenarios.builtin import builtin_task
 from assembly_cell.scenarios.geometry import part_lowest_z
@@ -24,15 +24,14 @@ def tasks():
 
 
 @pytest.fixture(scope="module")
-def built(tasks, tmp_path_factory):
-    """(task, checker, domains) per chair task, domains built once into a private cache, with
+def built(tasks, domain_cache):
+    """(task, checker, domains) per chair task, domains built once into the run's cache, with
     the arm-strength check relaxed: the chairs are the paper's one-holder tasks, which the real
     arm's efforts do not allow (tests/test_execution_regression.py asserts that)."""
-    cache = DomainCache(tmp_path_factory.mktemp("chair-domains"))
     out = {}
     for name, task in tasks.items():
         checker = CollisionChecker(World(task))
-        out[name] = (task, checker, cache.domains(task, checker, STRENGTH_RELAXED))
+        out[name] = (task, checker, domain_cache.domains(task, checker, STRENGTH_RELAXED))
     return out
 
 

@@ -41,8 +41,8 @@ TIMING_KEYS = {
 
 
 @pytest.fixture(autouse=True)
-def private_cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("ASSEMBLY_CELL_CACHE", str(tmp_path_factory.getbasetemp() / "cli-cache"))
+def private_cache(domain_directory, monkeypatch):
+    monkeypatch.setenv("ASSEMBLY_CELL_CACHE", str(domain_directory))
 
 
 def test_tasks_lists_every_family(capsys):

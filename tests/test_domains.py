@@ -37,14 +37,13 @@ TASKS = ("simple-chair", "chair", "stairs-3", "grid-2x2")
 
 
 @pytest.fixture(scope="module")
-def built(tmp_path_factory):
-    """Domains of the four tasks the issue names, built once into a private cache."""
-    cache = DomainCache(tmp_path_factory.mktemp("domains"))
+def built(domain_cache):
+    """Domains of the four tasks the issue names, built once into the run's cache."""
     out = {}
     for name in TASKS:
         task = builtin_task(name)
         checker = CollisionChecker(World(task))
-        out[name] = (task, checker, cache.domains(task, checker))
+        out[name] = (task, checker, domain_cache.domains(task, checker))
     return out
 
 

@@ -17,7 +17,7 @@ from assembly_cell.planners.grasp.csp import (
     Stop,
     Variable,
 )
-from assembly_cell.planners.grasp.domains import DomainCache, DomainParams
+from assembly_cell.planners.grasp.domains import DomainParams
 from assembly_cell.planners.grasp.exact import ExactPlan, exact
 from assembly_cell.planners.grasp.exact_master import Master
 from assembly_cell.planners.grasp.planning import plan_task, verify_plan
@@ -189,10 +189,9 @@ def test_an_incumbent_is_used_and_an_infeasible_operation_is_reported():
 
 
 @pytest.fixture(scope="module")
-def chairs(tmp_path_factory):
-    cache = DomainCache(tmp_path_factory.mktemp("exact-chair-domains"))
+def chairs(domain_cache):
     return {
-        name: (task, CollisionChecker(World(task)), cache)
+        name: (task, CollisionChecker(World(task)), domain_cache)
         for name, task in ((n, builtin_task(n)) for n in ("simple-chair", "chair", "chair-regrasp"))
     }
 

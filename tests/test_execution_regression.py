@@ -19,7 +19,7 @@ from assembly_cell.cell.video import ViewOptions, run_physics
 from assembly_cell.cell.world import set_part_pose
 from assembly_cell.planners.grasp.config import PlanningConfig
 from assembly_cell.planners.grasp.csp import Variable
-from assembly_cell.planners.grasp.domains import DomainCache, DomainParams, handoff_frames
+from assembly_cell.planners.grasp.domains import DomainParams, handoff_frames
 from assembly_cell.planners.grasp.plan_file import HandoffStep, Holding, LinkState
 from assembly_cell.planners.motion.planning import time_parameterize
 from assembly_cell.planners.pipeline import CellSession, execute_plan, prepare, run_task
@@ -33,11 +33,9 @@ PLANNING = PlanningConfig(seed=0, patience_s=1.0, time_limit_s=30.0)
 
 
 @pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    """Domains shared with test_scheduling (same session directory)."""
-    directory = tmp_path_factory.getbasetemp() / "execution-domains"
-    directory.mkdir(exist_ok=True)
-    return DomainCache(directory)
+def cache(domain_cache):
+    """Domains shared with the rest of the run (tests/conftest.py)."""
+    return domain_cache
 
 
 @pytest.fixture(scope="module")

@@ -48,8 +48,8 @@ from assembly_cell.scenarios.errors import InputError, PlanFileError
 
 
 @pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    return DomainCache(tmp_path_factory.mktemp("domains"))
+def cache(domain_cache):
+    return domain_cache
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,7 @@ from assembly_cell.cell.collision import CollisionChecker
 from assembly_cell.cell.world import World
 from assembly_cell.planners.grasp.config import PlanningConfig
 from assembly_cell.planners.grasp.csp import GraspCSP, Label, Variable
-from assembly_cell.planners.grasp.domains import DomainCache, DomainParams, holder_counts
+from assembly_cell.planners.grasp.domains import DomainParams, holder_counts
 from assembly_cell.planners.grasp.holders import (
     LOAD_SHARE_LENGTH,
     grasp_labels,
@@ -176,15 +176,14 @@ def beam_task() -> Task:
 
 
 @pytest.fixture(scope="module")
-def beam(tmp_path_factory):
+def beam(domain_cache):
     task = beam_task()
     checker = CollisionChecker(World(task))
     # The static joint-torque check still charges each holder's arm with the whole 1.2 kg beam,
     # which no real arm holds: the CSP structure of two holders is tested with it relaxed.
     relaxed = DomainParams(base_samples=8, effort_fraction=100.0)
     config = PlanningConfig(patience_s=2.0, domains=relaxed)
-    cache = DomainCache(tmp_path_factory.mktemp("beam-domains"))
-    return task, checker, plan_task(task, checker, config, cache=cache)
+    return task, checker, plan_task(task, checker, config, cache=domain_cache)
 
 
 def test_a_beam_no_gripper_holds_alone_gets_two_holders_and_two_transfer_links(beam):
