@@ -11,7 +11,6 @@ import pytest
 from assembly_cell.cell.collision import CollisionChecker
 from assembly_cell.cell.world import World, joined_pairs
 from assembly_cell.planners.grasp.csp import Variable
-from assembly_cell.planners.grasp.domains import DomainCache
 from assembly_cell.scenarios import chair
 from assembly_cell.scenarios.builtin import builtin_task
 from assembly_cell.scenarios.geometry import part_lowest_z
@@ -23,15 +22,13 @@ def tasks():
 
 
 @pytest.fixture(scope="module")
-def built(tasks, tmp_path_factory):
-    """(task, checker, domains) per chair task, domains built once into a private cache, with
-    the arm-strength check relaxed: the chairs are the paper's one-holder tasks, which the real
-    arm's efforts allow only in part (tests/test_execution_regression.py)."""
-    cache = DomainCache(tmp_path_factory.mktemp("chair-domains"))
+def built(tasks, domain_cache):
+    """(task, checker, domains) per chair task, domains built once into the run's cache at the
+    real arm's strength (the foam chairs fit within 95% of its joints' efforts)."""
     out = {}
     for name, task in tasks.items():
         checker = CollisionChecker(World(task))
-        out[name] = (task, checker, cache.domains(task, checker))
+        out[name] = (task, checker, domain_cache.domains(task, checker))
     return out
 
 
