@@ -13,6 +13,7 @@ records (messages, warnings) are written as they are.
 from __future__ import annotations
 
 import logging
+import os
 import sys
 import threading
 import time
@@ -52,8 +53,7 @@ class ProgressView(logging.Handler):
         super().__init__(level)
         self.stream = stream if stream is not None else sys.stderr
         if bars is None:
-            isatty = getattr(self.stream, "isatty", None)
-            bars = bool(isatty and isatty())
+            bars = _terminal_columns(self.stream) > 0
         self.bars, self.every_s, self.clock = bars, every_s, clock
         self.phases: dict[str, _Open] = {}
         self._lock = threading.RLock()
@@ -128,9 +128,11 @@ class ProgressView(logging.Handler):
         state = self.phases.get(event.phase)
         if state is None:
             now = self.clock()
+            counted = event.total is not None or event.unit
             bar = tqdm(
                 total=event.total,
                 desc=event.phase,
+                bar_format=None if counted else "{desc}: {elapsed}{postfix}",
                 unit=f" {event.unit}" if event.unit else "it",
                 file=self.stream,
                 leave=True,
@@ -166,6 +168,19 @@ class ProgressView(logging.Handler):
         else:
             self.stream.write(text + "\n")
             self.stream.flush()
+
+
+def _terminal_columns(stream) -> int:
+    """Columns of the terminal `stream` writes to: 0 when it is none, or a pseudo-terminal that
+    was never sized (bars there are zero characters wide: lines instead); 80 for a terminal
+    whose size cannot be asked."""
+    isatty = getattr(stream, "isatty", None)
+    if not (isatty and isatty()):
+        return 0
+    try:
+        return os.get_terminal_size(stream.fileno()).columns
+    except (AttributeError, OSError, ValueError):
+        return 80
 
 
 class Heartbeat:

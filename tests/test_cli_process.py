@@ -1,6 +1,7 @@
 """The command line as a process: interrupts, a closed stdout, --version, progress on stderr."""
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -41,6 +42,40 @@ def test_plain_progress_names_phases_and_the_files_written(tmp_path):
     assert "\r" not in done.stderr  # plain lines, not bars, when stderr is not a terminal
     quiet = subprocess.run([*CLI, *argv, "--quiet"], capture_output=True, text=True, timeout=300)
     assert quiet.returncode == 0 and quiet.stderr == ""
+
+
+def test_a_terminal_gets_bars(tmp_path):
+    """On a 120-column pseudo-terminal stderr, the phases are tqdm bars: the domains counted to
+    their total, the grasp search with its elapsed time (no rate of a count it does not have);
+    the files written are still named on lines of their own."""
+    import fcntl
+    import pty
+    import struct
+    import termios
+
+    master, slave = pty.openpty()
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 40, 120, 0, 0))
+    out = tmp_path / "plan.json"
+    argv = ["plan", "stairs-1", "--out", str(out), "--patience", "1"]
+    env = {**os.environ, "ASSEMBLY_CELL_CACHE": str(tmp_path / "cache")}
+    process = subprocess.Popen([*CLI, *argv], stdout=slave, stderr=slave, env=env)
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            chunk = os.read(master, 65536)
+        except OSError:  # the terminal closed with the process
+            break
+        if not chunk:
+            break
+        chunks.append(chunk)
+    os.close(master)
+    assert process.wait(timeout=300) == 0
+    text = b"".join(chunks).decode("utf-8", "replace")
+    assert "\r" in text and "domains: 100%|" in text
+    assert re.search(r"grasp search: 00:0\d, best 0 regrasps", text), text[-2000:]
+    assert "it/s" not in text
+    assert f"wrote plan: {out}" in text.replace("\r\n", "\n").splitlines()
 
 
 def _lines_until(process, needle: str, seen: list[str]) -> str:
