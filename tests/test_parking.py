@@ -5,10 +5,10 @@ from dataclasses import replace
 import numpy as np
 
 from assembly_cell.planners.motion.planning import wrap_angle
-from assembly_cell.planners.scheduling.parking import Parking
+from assembly_cell.planners.scheduling.parking import Parking, part_axes
 from assembly_cell.planners.scheduling.scheduler import Scheduler
 from assembly_cell.planners.scheduling.state import CellState
-from assembly_cell.scenarios.poses import Pose
+from assembly_cell.scenarios.poses import Pose, rpy_to_quat
 
 
 def same_config(a, b, tol=1e-6) -> bool:
@@ -75,3 +75,16 @@ def test_way_out_drives_straight_away_from_a_neighbour(planned):
     assert step[1] < 0 and abs(step[0]) < 1e-9  # straight away from robot 1 (-y, a part axis)
     assert roomy(state, 0, path[-1])
     assert not any(session.checker.robots_collide(p, configs[1]) for p in path)
+
+
+def test_part_axes_include_a_horizontal_z_axis():
+    """A bracket standing on its edge (rolled 90 degrees about x: its y axis up, its z axis
+    along world -y) slides out of its corner along world x or y; the z axis was once left out,
+    so a bracket held in the simple-chair's inner corner found no straight way in."""
+    axes = part_axes(Pose((0.3, 0.2, 0.1), rpy_to_quat(np.pi / 2, 0.0, 0.0)))
+    assert len(axes) == 2
+    np.testing.assert_allclose(axes[0], (1.0, 0.0), atol=1e-12)
+    np.testing.assert_allclose(axes[1], (0.0, -1.0), atol=1e-12)
+    tilted = part_axes(Pose((0.0, 0.0, 0.0), rpy_to_quat(0.0, np.radians(45.0), 0.0)))
+    # pitched 45 degrees: x and z are 45 degrees from horizontal and still count, with y
+    assert len(tilted) == 3 and all(abs(np.linalg.norm(a) - 1.0) < 1e-12 for a in tilted)

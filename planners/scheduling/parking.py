@@ -22,6 +22,19 @@ from assembly_cell.planners.scheduling.state import CellState
 from assembly_cell.scenarios.poses import Pose
 
 
+def part_axes(pose: Pose) -> list[np.ndarray]:
+    """The axes of `pose` (all three) that lie within 60 degrees of horizontal, as their
+    horizontal directions (unit 2-vectors): the ways a part slides out along itself. A part
+    standing on its edge (a bracket whose z axis is horizontal) has its z axis among them."""
+    out = []
+    for axis in pose.rotation.T:
+        flat = np.asarray(axis[:2], dtype=float)
+        norm = float(np.linalg.norm(flat))
+        if norm > 0.5:
+            out.append(flat / norm)
+    return out
+
+
 class Parking:
     """Moves that keep the cell clear: park, wait, back out, and every planned move that may
     first have to send waiting robots away. `spots` are the parking configurations (robots x 8,
@@ -148,20 +161,15 @@ class Parking:
     ) -> np.ndarray | None:
         """Waypoints of the first straight base line from q (arm and yaw unchanged, every state
         valid) to the nearest place where `out(q')` holds, out to `back_out_m`; None when there
-        is none. Directions: first the four axes of the part pose `near` (a plate slides out of
-        its row along them, with a millimetre to spare), then `back_out_directions` around;
+        is none. Directions: first the horizontal axes of the part pose `near`, both ways (a
+        plate slides out of its row along them, a bracket out of its corner, with a millimetre
+        to spare), then `back_out_directions` around;
         those away from `near` first."""
         away = q[:2] - near.pos[:2]
         heading = math.atan2(away[1], away[0]) if np.linalg.norm(away) > 1e-6 else q[2]
         n = self.p.back_out_directions
         fan = [heading + 2 * math.pi * k / n for k in range(n)]
-        axes = near.rotation[:2, :2].T
-        along = [
-            math.atan2(*(sign * a)[::-1])
-            for a in axes
-            if np.linalg.norm(a) > 0.5
-            for sign in (1.0, -1.0)
-        ]
+        along = [math.atan2(*(sign * a)[::-1]) for a in part_axes(near) for sign in (1.0, -1.0)]
         angles = sorted(along, key=lambda a: abs(wrap_angle(a - heading)))
         angles += sorted(fan, key=lambda a: abs(wrap_angle(a - heading)))
         valid = self.cascade.validity(state, robot)
