@@ -351,6 +351,37 @@ class CollisionChecker:
         kinds = self._classify(self._single_contacts(q, world_T_parts, fingers), g)
         return {k: bool(np.any(v)) for k, v in kinds.items()}
 
+    def configurations_collisions(
+        self, qs, world_T_parts: Mapping[str, Pose] | None = None, grasped: str | None = None
+    ) -> np.ndarray:
+        """configuration_collisions for N configurations (N, 8) with the parts placed once:
+        (N, 3) booleans, columns environment, self, assembly (the fingers as they are)."""
+        g = self._grasped_index(grasped)
+        qs = np.asarray(qs, dtype=float).reshape(-1, CONFIG_DIM)
+        for q in qs:
+            check_configuration(q)
+        for kind in ("environment", "self", "assembly"):
+            self.counts[kind] += len(qs)
+        w = self._single
+        self._place_parts(world_T_parts or {})
+        out = np.zeros((len(qs), 3), bool)
+        qpos, contact = w.data.qpos, w.data.contact
+        for i, q in enumerate(qs):
+            qpos[self._single_adr] = q
+            mujoco.mj_kinematics(w.model, w.data)
+            mujoco.mj_collision(w.model, w.data)
+            if w.data.ncon:
+                pairs = contact.geom[: w.data.ncon]
+                a, b = pairs[:, 0], pairs[:, 1]
+                part = np.maximum(self._part_of[a], self._part_of[b])
+                held = (self._finger[a] | self._finger[b]) & (part == g)
+                out[i] = (
+                    self._env[a, b].any(),
+                    self._self[a, b].any(),
+                    (self._assembly[a, b] & ~held).any(),
+                )
+        return out
+
     def explain(
         self, q, world_T_parts=None, grasped=None, fingers=None
     ) -> tuple[tuple[str, str, str], ...]:

@@ -61,3 +61,24 @@ class ArmStatics:
     def load(self, q, load_kg: float = 0.0, load_com=None) -> np.ndarray:
         """|torque| / effort of the five arm joints (1.0 = a joint at its effort)."""
         return np.abs(self.torques(q, load_kg, load_com)) / self.effort
+
+    def loads(self, qs, load_kg: float = 0.0, load_com=None) -> np.ndarray:
+        """`load` of N configurations (N, 8) holding the same load: (N, 5), each row as `load`
+        gives it (the same MuJoCo calls, without the per-call checks)."""
+        qs = np.asarray(qs, dtype=float).reshape(-1, CONFIG_DIM)
+        m, d = self.m, self.d
+        weight = load_kg * m.opt.gravity
+        com = None if load_kg <= 0.0 else np.asarray(load_com, dtype=float)
+        out = np.empty((len(qs), len(self.arm)))
+        for i, q in enumerate(qs):
+            d.qpos[self.qadr] = q
+            d.qvel[:] = 0.0
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_comPos(m, d)
+            mujoco.mj_rne(m, d, 0, self.bias)
+            tau = self.bias[self.arm].copy()
+            if com is not None:
+                mujoco.mj_jac(m, d, self.jacp, None, com, self.gripper)
+                tau -= self.jacp[:, self.arm].T @ weight
+            out[i] = tau
+        return np.abs(out) / self.effort

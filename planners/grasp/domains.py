@@ -255,27 +255,42 @@ def holding_configurations(
             rng = _variable_rng(params, *rng_key, part, gi)
             candidates = grasp_configurations(world_T_tcp, params.base_samples, rng)
             stats["unreachable"] += max(0, params.base_samples - len(candidates))
-            for q in candidates:
-                if np.any(np.abs(q[:2]) > half):
-                    stats["outside_cell"] += 1
-                    continue
-                if arm.load(q, stats["mass_kg"], world_com).max() > params.effort_fraction:
-                    stats["overloaded"] += 1
-                    continue
-                hits = checker.configuration_collisions(q, world_T_parts, part)
-                if hits["self"]:
-                    stats["self_collision"] += 1
-                elif hits["environment"]:
-                    stats["floor_collision"] += 1
-                elif hits["assembly"]:
-                    stats["assembly_collision"] += 1
-                else:
-                    configs.append(q)
-                    labels.append(Label(part, gi))
+            if not candidates:
+                continue
+            qs = np.array(candidates)
+            inside = ~np.any(np.abs(qs[:, :2]) > half, axis=1)
+            stats["outside_cell"] += int(np.count_nonzero(~inside))
+            qs = qs[inside]
+            held = arm.loads(qs, stats["mass_kg"], world_com).max(axis=1) <= params.effort_fraction
+            stats["overloaded"] += int(np.count_nonzero(~held))
+            qs = qs[held]
+            hits = _collisions(checker, qs, world_T_parts, part)
+            env, own, other = hits[:, 0], hits[:, 1], hits[:, 2]
+            stats["self_collision"] += int(np.count_nonzero(own))
+            stats["floor_collision"] += int(np.count_nonzero(env & ~own))
+            stats["assembly_collision"] += int(np.count_nonzero(other & ~own & ~env))
+            free = ~(env | own | other)
+            configs.extend(qs[free])
+            labels.extend([Label(part, gi)] * int(np.count_nonzero(free)))
     stats["kept"] = len(labels)
     stats["unstable_grasps"] = len(unstable)
     stats["least_unstable_torque"] = min(unstable) if unstable else None
     return Domain(np.array(configs).reshape(-1, 8), labels, DomainStats(**stats))
+
+
+def _collisions(
+    checker: DomainChecker, qs: np.ndarray, world_T_parts: Mapping[str, Pose], grasped: str
+) -> np.ndarray:
+    """(N, 3) environment, self, assembly answers for the configurations qs: in one batch when
+    the checker has `configurations_collisions` (cell.collision), else one query each."""
+    batch = getattr(checker, "configurations_collisions", None)
+    if batch is not None:
+        return np.asarray(batch(qs, world_T_parts, grasped), bool).reshape(-1, 3)
+    out = np.zeros((len(qs), 3), bool)
+    for i, q in enumerate(qs):
+        hits = checker.configuration_collisions(q, world_T_parts, grasped)
+        out[i] = hits["environment"], hits["self"], hits["assembly"]
+    return out
 
 
 def operation_part_poses(task: Task, op_index: int) -> dict[str, Pose]:
