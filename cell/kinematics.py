@@ -500,9 +500,14 @@ def _candidate_solutions(target: np.ndarray, n: int, rng: np.random.Generator):
     One vectorised IK over 4 n stratified candidates per variant; of those that reach (facing
     first, then over the top, each by distance), n evenly spaced ones are kept.
     """
-    tries = _TRIES_PER_PLACEMENT * n
-    bases = _placement_candidates(target, tries, rng)
+    bases = _placement_candidates(target, _TRIES_PER_PLACEMENT * n, rng)
     configs, index = _arm_ik_batch(_arm_base_T_targets(target, bases))
+    return _spread(bases, configs, index, n)
+
+
+def _spread(bases: np.ndarray, configs: np.ndarray, index: np.ndarray, n: int):
+    """Of the candidate bases that reach (configs (M, 5) at bases[index]), n evenly spaced
+    ones as (base (3,), configurations (k, 8)) pairs."""
     reached = np.unique(index)
     if len(reached) > n:
         reached = reached[np.round(np.linspace(0, len(reached) - 1, n)).astype(int)]
@@ -531,12 +536,33 @@ def base_placements(world_T_tcp, n: int, rng: np.random.Generator) -> np.ndarray
 def grasp_configurations(world_T_tcp, n_base: int, rng: np.random.Generator) -> list[np.ndarray]:
     """Robot configurations (x, y, yaw, q1..q5) reaching world_T_tcp: all IK solutions at up to
     n_base sampled base placements (see base_placements), each verified by FK to 1e-9."""
-    target = _check_transform(world_T_tcp, "world_T_tcp")
+    return list(grasp_configurations_batch([world_T_tcp], n_base, [rng])[0])
+
+
+def grasp_configurations_batch(world_T_tcps, n_base: int, rngs) -> list[np.ndarray]:
+    """grasp_configurations for several targets, target i sampled from rngs[i]: the same
+    configurations, as one (k, 8) array per target, from one IK and one FK pass over all."""
+    targets = [_check_transform(t, "world_T_tcp") for t in world_T_tcps]
     n_base = _check_count(n_base, "n_base")
-    rng = _check_rng(rng)
-    found = _candidate_solutions(target, n_base, rng)
-    if not found:
+    rngs = [_check_rng(r) for r in rngs]
+    if len(rngs) != len(targets):
+        raise InputError(f"{len(targets)} targets need as many generators, got {len(rngs)}")
+    tries = _TRIES_PER_PLACEMENT * n_base
+    bases = [_placement_candidates(t, tries, r) for t, r in zip(targets, rngs, strict=True)]
+    if not targets:
         return []
-    configs = np.concatenate([qs for _, qs in found])
-    error = np.abs(world_T_tcp_batch(configs) - target).reshape(len(configs), -1).max(axis=1)
-    return list(configs[error <= 1e-9])
+    poses = [_arm_base_T_targets(t, b) for t, b in zip(targets, bases, strict=True)]
+    configs, index = _arm_ik_batch(np.concatenate(poses))
+    starts = np.cumsum([0] + [len(b) for b in bases])
+    owner = np.searchsorted(starts, index, side="right") - 1
+    found = []
+    for g, b in enumerate(bases):
+        mine = owner == g
+        pairs = _spread(b, configs[mine], index[mine] - starts[g], n_base)
+        found.append(np.concatenate([qs for _, qs in pairs]) if pairs else np.empty((0, 8)))
+    counts = [len(f) for f in found]
+    every = np.concatenate(found)
+    error = np.abs(world_T_tcp_batch(every) - np.repeat(np.stack(targets), counts, axis=0))
+    good = error.reshape(len(every), 16).max(axis=1) <= 1e-9
+    ends = np.cumsum(counts)
+    return [every[e - c : e][good[e - c : e]] for c, e in zip(counts, ends, strict=True)]

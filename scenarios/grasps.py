@@ -192,16 +192,22 @@ def task_grasps(task: Task, part_name: str) -> tuple[Grasp, ...]:
 
 
 def grasp_torque(
-    task: Task, assembly: str, part: str, grasp: Grasp, world_T_goal: Pose | None = None
+    task: Task,
+    assembly: str,
+    part: str,
+    grasp: Grasp,
+    world_T_goal: Pose | None = None,
+    mass_com: tuple[float, np.ndarray] | None = None,
 ) -> float:
     """Weight torque (N m) of the assembly about the TCP of a grasp on one of its parts.
 
     With `world_T_goal` (the assembly's pose) only the horizontal lever counts; without it the
-    full distance, the worst case over orientations.
+    full distance, the worst case over orientations. `mass_com` is the assembly's
+    `assembly_mass_com` when the caller has it already (many grasps of one assembly).
     """
     if part not in task.assembly_parts(assembly):
         raise InputError(f"part {part!r} is not in assembly {assembly!r}")
-    mass, goal_com = assembly_mass_com(task, assembly)
+    mass, goal_com = mass_com if mass_com is not None else assembly_mass_com(task, assembly)
     goal_tcp = (task.goal[part] @ grasp.part_T_tcp).pos
     lever = goal_com - goal_tcp
     if world_T_goal is not None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +26,11 @@ def _frozen(values, shape: tuple[int, ...], what: str) -> np.ndarray:
 _UNIT_TOL = 4 * np.finfo(float).eps
 
 
+def _floats(v) -> list:
+    """The numbers of v as Python floats (the same values; faster scalar arithmetic)."""
+    return v.tolist() if isinstance(v, np.ndarray) else [float(x) for x in v]
+
+
 def quat_normalize(q) -> np.ndarray:
     q = np.asarray(q, dtype=float)
     n = np.linalg.norm(q)
@@ -36,8 +42,8 @@ def quat_normalize(q) -> np.ndarray:
 
 
 def quat_mul(a, b) -> np.ndarray:
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
+    aw, ax, ay, az = _floats(a)
+    bw, bx, by, bz = _floats(b)
     return np.array(
         [
             aw * bw - ax * bx - ay * by - az * bz,
@@ -53,7 +59,7 @@ def quat_conj(q) -> np.ndarray:
 
 
 def quat_to_mat(q) -> np.ndarray:
-    w, x, y, z = q
+    w, x, y, z = _floats(q)
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
@@ -134,11 +140,11 @@ class Pose:
         return m
 
     def __matmul__(self, other: Pose) -> Pose:
-        return Pose(self.pos + self.rotation @ other.pos, quat_mul(self.quat, other.quat))
+        return _computed(self.pos + self.rotation @ other.pos, quat_mul(self.quat, other.quat))
 
     def inverse(self) -> Pose:
         qc = quat_conj(self.quat)
-        return Pose(-(quat_to_mat(qc) @ self.pos), qc)
+        return _computed(-(quat_to_mat(qc) @ self.pos), qc)
 
     def apply(self, point) -> np.ndarray:
         return self.pos + self.rotation @ np.asarray(point, dtype=float)
@@ -159,3 +165,24 @@ class Pose:
 
     def __repr__(self) -> str:
         return f"Pose(pos={self.pos.tolist()}, quat={self.quat.tolist()})"
+
+
+def _computed(pos: np.ndarray, quat: np.ndarray) -> Pose:
+    """Pose(pos, quat) for fresh float arrays of shape (3,) and (4,) (a product or an inverse):
+    the same values bit for bit, without __init__'s copies; anything not finite or of norm
+    zero takes __init__'s path to its error."""
+    if not all(map(math.isfinite, pos.tolist() + quat.tolist())):
+        return Pose(pos, quat)
+    n = math.sqrt(quat.dot(quat))
+    if n < 1e-12:
+        return Pose(pos, quat)
+    if abs(n - 1.0) > _UNIT_TOL:
+        quat = quat / n
+    if quat[0] < 0:
+        quat = -quat
+    pos.setflags(write=False)
+    quat.setflags(write=False)
+    pose = object.__new__(Pose)
+    object.__setattr__(pose, "pos", pos)
+    object.__setattr__(pose, "quat", quat)
+    return pose

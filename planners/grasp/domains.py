@@ -33,7 +33,7 @@ from typing import Protocol
 import numpy as np
 
 from assembly_cell.cell import kinematics, statics
-from assembly_cell.cell.kinematics import grasp_configurations
+from assembly_cell.cell.kinematics import grasp_configurations_batch
 from assembly_cell.cell.statics import ArmStatics
 from assembly_cell.planners.grasp import holders as holders_module
 from assembly_cell.planners.grasp.csp import Label, Variable
@@ -228,7 +228,8 @@ def holding_configurations(
     domain at a higher one whose grasps are stable at the lower limit."""
     half = np.asarray(task.cell_size, dtype=float) / 2.0
     stats: dict = dict.fromkeys(DomainStats.__dataclass_fields__, 0)
-    stats["mass_kg"], goal_com = assembly_mass_com(task, assembly)
+    mass_com = assembly_mass_com(task, assembly)
+    stats["mass_kg"], goal_com = mass_com
     arm = _arm_statics()
     stats["torque_limit"] = params.torque_limit
     stats["holders"] = holders
@@ -243,21 +244,22 @@ def holding_configurations(
     stable = dict(
         zip(every, judge(task, assembly, every, world_T_goal, params.torque_limit), strict=True)
     )
+    world_com = world_T_goal.apply(goal_com)
     for part in parts:
+        reachable = []
         for gi, grasp in enumerate(task_grasps(task, part)):
             stats["grasps"] += 1
             if not stable[Label(part, gi)]:
-                unstable.append(grasp_torque(task, assembly, part, grasp, world_T_goal))
+                unstable.append(grasp_torque(task, assembly, part, grasp, world_T_goal, mass_com))
                 continue
-            world_T_tcp = world_T_parts[part] @ grasp.part_T_tcp
-            world_com = world_T_goal.apply(goal_com)
             stats["base_samples"] += params.base_samples
-            rng = _variable_rng(params, *rng_key, part, gi)
-            candidates = grasp_configurations(world_T_tcp, params.base_samples, rng)
-            stats["unreachable"] += max(0, params.base_samples - len(candidates))
-            if not candidates:
+            reachable.append((gi, world_T_parts[part] @ grasp.part_T_tcp))
+        rngs = [_variable_rng(params, *rng_key, part, gi) for gi, _ in reachable]
+        found = grasp_configurations_batch([tcp for _, tcp in reachable], params.base_samples, rngs)
+        for (gi, _), qs in zip(reachable, found, strict=True):
+            stats["unreachable"] += max(0, params.base_samples - len(qs))
+            if not len(qs):
                 continue
-            qs = np.array(candidates)
             inside = ~np.any(np.abs(qs[:, :2]) > half, axis=1)
             stats["outside_cell"] += int(np.count_nonzero(~inside))
             qs = qs[inside]
@@ -363,10 +365,13 @@ def clear_of_floor(task: Task, assembly: str, world_T_goal: Pose) -> bool:
     return lowest >= HANDOFF_FLOOR_CLEARANCE
 
 
-def label_torque(task: Task, assembly: str, label: Label, world_T_goal: Pose) -> float:
-    """Weight torque (N m) of `assembly` at `world_T_goal` about the TCP of grasp `label`."""
+def label_torque(
+    task: Task, assembly: str, label: Label, world_T_goal: Pose, mass_com=None
+) -> float:
+    """Weight torque (N m) of `assembly` at `world_T_goal` about the TCP of grasp `label`
+    (`mass_com`: the assembly's mass and centre of mass, when known)."""
     grasp = task_grasps(task, label.part)[label.grasp]
-    return grasp_torque(task, assembly, label.part, grasp, world_T_goal)
+    return grasp_torque(task, assembly, label.part, grasp, world_T_goal, mass_com)
 
 
 HANDOFF_FLOOR_CLEARANCE = 0.03
@@ -438,7 +443,8 @@ def holder_counts(task: Task, params: DomainParams = DEFAULT_PARAMS) -> dict[tup
 def value_torques(task: Task, v: Variable, domain: Domain) -> np.ndarray:
     """The weight torque (N m) each value of v's domain puts on its gripper at v's operation."""
     pose = task.sequence[v.op].world_T_goal
-    return np.array([label_torque(task, v.assembly, lab, pose) for lab in domain.labels])
+    mass_com = assembly_mass_com(task, v.assembly)
+    return np.array([label_torque(task, v.assembly, lab, pose, mass_com) for lab in domain.labels])
 
 
 def least_torque_limit(task: Task, domains: Mapping[Variable, Domain]) -> tuple[float, Variable]:
