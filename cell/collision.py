@@ -358,28 +358,30 @@ class CollisionChecker:
         (N, 3) booleans, columns environment, self, assembly (the fingers as they are)."""
         g = self._grasped_index(grasped)
         qs = np.asarray(qs, dtype=float).reshape(-1, CONFIG_DIM)
-        for q in qs:
-            check_configuration(q)
+        if not np.all(np.isfinite(qs)):
+            for q in qs:
+                check_configuration(q)
         for kind in ("environment", "self", "assembly"):
             self.counts[kind] += len(qs)
         w = self._single
         self._place_parts(world_T_parts or {})
-        out = np.zeros((len(qs), 3), bool)
-        qpos, contact = w.data.qpos, w.data.contact
+        m, d = w.model, w.data
+        adr = self._single_adr
+        found = [np.zeros((0, 2), np.int32)]
+        counts = np.zeros(len(qs), int)
         for i, q in enumerate(qs):
-            qpos[self._single_adr] = q
-            mujoco.mj_kinematics(w.model, w.data)
-            mujoco.mj_collision(w.model, w.data)
-            if w.data.ncon:
-                pairs = contact.geom[: w.data.ncon]
-                a, b = pairs[:, 0], pairs[:, 1]
-                part = np.maximum(self._part_of[a], self._part_of[b])
-                held = (self._finger[a] | self._finger[b]) & (part == g)
-                out[i] = (
-                    self._env[a, b].any(),
-                    self._self[a, b].any(),
-                    (self._assembly[a, b] & ~held).any(),
-                )
+            d.qpos[adr] = q
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_collision(m, d)
+            if d.ncon:
+                counts[i] = d.ncon
+                found.append(d.contact.geom[: d.ncon].copy())
+        pairs = np.concatenate(found)
+        kinds = self._classify(pairs, g)
+        owner = np.repeat(np.arange(len(qs)), counts)
+        out = np.zeros((len(qs), 3), bool)
+        for k, kind in enumerate(("environment", "self", "assembly")):
+            out[owner[kinds[kind]], k] = True
         return out
 
     def explain(

@@ -70,9 +70,9 @@ class ArmStatics:
         weight = load_kg * m.opt.gravity
         com = None if load_kg <= 0.0 else np.asarray(load_com, dtype=float)
         out = np.empty((len(qs), len(self.arm)))
+        d.qvel[:] = 0.0
         for i, q in enumerate(qs):
             d.qpos[self.qadr] = q
-            d.qvel[:] = 0.0
             mujoco.mj_kinematics(m, d)
             mujoco.mj_comPos(m, d)
             mujoco.mj_rne(m, d, 0, self.bias)

@@ -131,18 +131,27 @@ def obb_overlap(centre_a, rot_a, half_a, centre_b, rot_b, half_b, margin: float 
     half_a = np.asarray(half_a, dtype=float) + margin / 2
     half_b = np.asarray(half_b, dtype=float) + margin / 2
     d = np.asarray(centre_b, dtype=float) - np.asarray(centre_a, dtype=float)
-    axes = [rot_a[:, i] for i in range(3)] + [rot_b[:, i] for i in range(3)]
-    for i in range(3):
-        for j in range(3):
-            c = np.cross(rot_a[:, i], rot_b[:, j])
-            if np.linalg.norm(c) > 1e-9:
-                axes.append(c / np.linalg.norm(c))
-    for axis in axes:
+    for axis in _sat_axes(rot_a, rot_b):
         ra = np.abs(rot_a.T @ axis) @ half_a
         rb = np.abs(rot_b.T @ axis) @ half_b
         if abs(d @ axis) > ra + rb:
             return False
     return True
+
+
+def _sat_axes(rot_a: np.ndarray, rot_b: np.ndarray):
+    """The separating-axis candidates in order, lazily (most pairs part on a face axis, so the
+    nine edge cross products are rarely needed): both boxes' face normals, then the unit cross
+    products of their edges that are not parallel."""
+    for i in range(3):
+        yield rot_a[:, i]
+    for i in range(3):
+        yield rot_b[:, i]
+    for i in range(3):
+        for j in range(3):
+            c = np.cross(rot_a[:, i], rot_b[:, j])
+            if np.linalg.norm(c) > 1e-9:
+                yield c / np.linalg.norm(c)
 
 
 def geoms_overlap(
