@@ -135,6 +135,31 @@ def test_parts_not_in_the_query_are_out_of_the_way(checker, world1, candle):
     assert not checker.assembly_collides(candle, far)
 
 
+def test_a_batch_answers_as_one_query_each(checker, world1, candle):
+    """configurations_collisions over N configurations: row by row the environment, self and
+    assembly answers of configuration_collisions, each kind and a free one among them,
+    counted N."""
+    checker.configuration_collisions(candle, fingers=W.FINGER_OPEN)
+    poses = _edge_case(world1, candle, Pose([0, 0, -0.03]))
+    rng = np.random.default_rng(6)
+    qs = [candle, INTO_FLOOR, FOLDED_ONTO_CHASSIS, at(candle, x=0.02)] + [
+        at(np.r_[0, 0, 0, rng.uniform(HARDWARE_LOWER, HARDWARE_UPPER)], x=0.6, y=-0.2)
+        for _ in range(30)
+    ]
+    for grasped in (None, "plate"):
+        before = checker.counts["assembly"]
+        batch = checker.configurations_collisions(np.array(qs), poses, grasped)
+        assert checker.counts["assembly"] == before + len(qs)
+        one = [checker.configuration_collisions(q, poses, grasped) for q in qs]
+        want = np.array([[h["environment"], h["self"], h["assembly"]] for h in one])
+        np.testing.assert_array_equal(batch, want)
+        assert batch.any(axis=0).all() and (~batch.any(axis=1)).any()
+        assert batch[0].tolist() == [False, False, True]  # the palm in the plate
+    assert checker.configurations_collisions(np.zeros((0, 8)), poses).shape == (0, 3)
+    with pytest.raises(InputError, match="finite"):
+        checker.configurations_collisions(np.full((2, 8), np.nan))
+
+
 def test_queries_are_counted(checker, candle):
     before = dict(checker.counts)
     checker.robots_collide(candle, at(candle, x=3.0))

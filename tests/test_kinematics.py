@@ -276,6 +276,28 @@ def test_unreachable_target_has_no_placement():
     assert k.grasp_configurations(high, 5, np.random.default_rng(0)) == []
 
 
+def test_batch_over_targets_is_each_target_alone():
+    """grasp_configurations_batch, target i drawing from generator i: per target exactly (bit
+    for bit) what the scalar ik_for_base finds at the placements base_placements draws from
+    that generator alone, in that order; an unreachable target gets none, in its place."""
+    high = Pose([0.0, 0.0, 1.2], rpy_to_quat(np.pi, 0.0, 0.0))
+    rng = np.random.default_rng(5)
+    targets = [SIDE, high, TOP, TILTED] + [
+        k.world_T_tcp_matrix(random_config(rng)) for _ in range(6)
+    ]
+    batch = k.grasp_configurations_batch(targets, 7, [np.random.default_rng(i) for i in range(10)])
+    assert len(batch) == len(targets) and len(batch[1]) == 0
+    for i, target in enumerate(targets):
+        bases = k.base_placements(target, 7, np.random.default_rng(i))
+        expected = np.array([q for b in bases for q in k.ik_for_base(target, b)]).reshape(-1, 8)
+        assert batch[i].shape == expected.shape
+        assert np.abs(batch[i] - expected).max(initial=0.0) <= 1e-12
+    assert sum(len(b) for b in batch) > 40
+    assert k.grasp_configurations_batch([], 3, []) == []
+    with pytest.raises(InputError, match="generators"):
+        k.grasp_configurations_batch([SIDE, TOP], 3, [np.random.default_rng(0)])
+
+
 @pytest.mark.parametrize(
     "call",
     [

@@ -13,6 +13,8 @@ from assembly_cell.scenarios.poses import (
     axis_angle_quat,
     mat_to_quat,
     quat_angle,
+    quat_conj,
+    quat_mul,
     quat_normalize,
     quat_to_mat,
     rpy_to_quat,
@@ -141,3 +143,21 @@ def test_pose_is_read_only():
     p = Pose((1, 2, 3))
     with pytest.raises(ValueError):
         p.pos[0] = 5.0
+
+
+def test_products_and_inverses_are_the_checked_constructor_bit_for_bit():
+    """Pose products and inverses skip __init__'s copies: the same numbers as building the
+    Pose from the same position and quaternion, read-only; the sign convention (w >= 0) kept."""
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        a = Pose(rng.normal(size=3), rng.normal(size=4))
+        b = Pose(rng.normal(size=3), rng.normal(size=4))
+        ab = a @ b
+        want = Pose(a.pos + a.rotation @ b.pos, quat_mul(a.quat, b.quat))
+        assert ab.pos.tobytes() == want.pos.tobytes()
+        assert ab.quat.tobytes() == want.quat.tobytes()
+        assert ab.quat[0] >= 0 and not ab.pos.flags.writeable and not ab.quat.flags.writeable
+        inv = a.inverse()
+        qc = quat_conj(a.quat)
+        want = Pose(-(quat_to_mat(qc) @ a.pos), qc)
+        assert inv == want and hash(inv) == hash(want)

@@ -56,3 +56,18 @@ def test_a_load_adds_its_weight_times_its_lever(arm):
 def test_a_configuration_needs_eight_numbers(arm):
     with pytest.raises(InputError, match="8 numbers"):
         arm.torques(np.zeros(5))
+
+
+def test_loads_of_a_batch_are_each_load(arm):
+    """ArmStatics.loads over N configurations: row by row, bit for bit, what load gives."""
+    rng = np.random.default_rng(8)
+    lo = np.array([-1.0, -1.0, -3.0, 0.0101, 0.0101, -5.0266, 0.0221, 0.1106])
+    hi = np.array([1.0, 1.0, 3.0, 5.8401, 2.6180, -0.0157, 3.4292, 5.6416])
+    qs = rng.uniform(lo, hi, size=(20, 8))
+    com = np.array([0.4, 0.1, 0.5])
+    for kg in (0.0, 0.35):
+        rows = arm.loads(qs, kg, com)
+        assert rows.shape == (20, 5)
+        for q, row in zip(qs, rows, strict=True):
+            np.testing.assert_array_equal(row, arm.load(q, kg, com))
+    assert arm.loads(np.zeros((0, 8)), 0.2, com).shape == (0, 5)
