@@ -14,7 +14,9 @@ below set and read configurations and poses with checked input.
 
 from __future__ import annotations
 
+import hashlib
 import math
+import pickle
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -233,9 +235,75 @@ def joined_pairs(
     return tuple(pairs)
 
 
+_MODELS: dict[bytes, tuple] = {}
+"""Compiled-from MJCF of recent Worlds by their inputs (`_model_key`), most recent last: a
+World of the same parts, robots and goal (every CellSession, checker and test of one task)
+compiles the same XML again instead of assembling the MJCF tree anew."""
+_MODELS_KEPT = 32
+
+
+def _model_key(parts, robots, goal, cell, floor, robot_xml: Path, scene_xml: Path) -> bytes:
+    """Everything the MJCF of a World depends on, hashed: the parts (pickled, exact), the
+    goal poses, the robots, the cell, the floor and the robot and scene files' bytes."""
+    h = hashlib.sha256()
+    h.update(pickle.dumps((parts, robots, cell, floor, str(robot_xml), str(scene_xml))))
+    if goal is not None:
+        h.update(
+            pickle.dumps(sorted((k, v.pos.tobytes(), v.quat.tobytes()) for k, v in goal.items()))
+        )
+    h.update(robot_xml.read_bytes())
+    if scene_xml.is_file():
+        h.update(scene_xml.read_bytes())
+    return h.digest()
+
+
+def _build_mjcf(parts, robots, goal, floor, robot_xml: Path, scene_xml: Path) -> tuple:
+    """(root, XML, assets, joined pairs) of a World: the scene, the robots attached at their
+    mounts, the parts on free joints, every magnet and joint weld (inactive)."""
+    pairs = joined_pairs(parts, goal) if goal is not None and len(parts) > 1 else ()
+    root = _scene_root(scene_xml) if floor else mjcf.RootElement(model="query")
+    offscreen = getattr(root.visual, "global")
+    offscreen.offwidth, offscreen.offheight = OFFSCREEN_SIZE
+    robot_models = []
+    for i in range(robots):
+        robot = mjcf.from_path(str(robot_xml))
+        robot.model = f"robot{i}"
+        for key in robot.find_all("key"):
+            key.remove()
+        root.worldbody.add("site", name=f"robot{i}_mount", pos=[0, 0, 0]).attach(robot)
+        robot_models.append(robot)
+    part_bodies = {p.name: _add_part(root, p) for p in parts}
+    for i, robot in enumerate(robot_models):
+        gripper = robot.find("body", GRIPPER_BODY)
+        for p in parts:
+            root.equality.add(
+                "weld",
+                name=f"magnet_robot{i}_{p.name}",
+                body1=gripper,
+                body2=part_bodies[p.name],
+                active="false",
+                solref=list(MAGNET_SOLREF),
+                solimp=list(MAGNET_SOLIMP),
+            )
+    for a, b in pairs:
+        a_T_b = goal[a].inverse() @ goal[b]
+        root.equality.add(
+            "weld",
+            name=f"joint_{a}_{b}",
+            body1=part_bodies[a],
+            body2=part_bodies[b],
+            active="false",
+            solref=list(MAGNET_SOLREF),
+            solimp=list(MAGNET_SOLIMP),
+            relpose=[*a_T_b.pos.tolist(), *a_T_b.quat.tolist()],
+        )
+    return root, root.to_xml_string(), root.get_assets(), pairs
+
+
 @dataclass(frozen=True, eq=False)
 class World:
-    """A compiled cell: `root` (mjcf), `model`, execution `data`, index maps (read-only).
+    """A compiled cell: `root` (mjcf; shared by the Worlds of the same inputs, read only),
+    `model`, execution `data`, index maps (read-only).
 
     `World(parts, robots=K, goal=...)` with a sequence of Parts, or `World(task)` with a Task
     (robots, goal and cell size taken from it unless given). `floor=False` leaves out the scene
@@ -283,47 +351,20 @@ class World:
         robot_xml = Path(robot_xml)
         if not robot_xml.is_file():
             raise InputError(f"robot model {robot_xml} does not exist")
-        pairs = joined_pairs(parts, goal) if goal is not None and len(parts) > 1 else ()
-
-        root = _scene_root(Path(scene_xml)) if floor else mjcf.RootElement(model="query")
-        offscreen = getattr(root.visual, "global")
-        offscreen.offwidth, offscreen.offheight = OFFSCREEN_SIZE
-        robot_models = []
-        for i in range(robots):
-            robot = mjcf.from_path(str(robot_xml))
-            robot.model = f"robot{i}"
-            for key in robot.find_all("key"):
-                key.remove()
-            root.worldbody.add("site", name=f"robot{i}_mount", pos=[0, 0, 0]).attach(robot)
-            robot_models.append(robot)
-        part_bodies = {p.name: _add_part(root, p) for p in parts}
-        for i, robot in enumerate(robot_models):
-            gripper = robot.find("body", GRIPPER_BODY)
-            for p in parts:
-                root.equality.add(
-                    "weld",
-                    name=f"magnet_robot{i}_{p.name}",
-                    body1=gripper,
-                    body2=part_bodies[p.name],
-                    active="false",
-                    solref=list(MAGNET_SOLREF),
-                    solimp=list(MAGNET_SOLIMP),
-                )
-        for a, b in pairs:
-            a_T_b = goal[a].inverse() @ goal[b]
-            root.equality.add(
-                "weld",
-                name=f"joint_{a}_{b}",
-                body1=part_bodies[a],
-                body2=part_bodies[b],
-                active="false",
-                solref=list(MAGNET_SOLREF),
-                solimp=list(MAGNET_SOLIMP),
-                relpose=[*a_T_b.pos.tolist(), *a_T_b.quat.tolist()],
-            )
-        model = mujoco.MjModel.from_xml_string(root.to_xml_string(), assets=root.get_assets())
+        key = _model_key(parts, robots, goal, cell, floor, robot_xml, Path(scene_xml))
+        built = _MODELS.get(key)
+        if built is None:
+            built = _build_mjcf(parts, robots, goal, floor, robot_xml, Path(scene_xml))
+            _MODELS[key] = built
+            while len(_MODELS) > _MODELS_KEPT:
+                _MODELS.pop(next(iter(_MODELS)))
+        else:
+            _MODELS[key] = _MODELS.pop(key)
+        root, xml, assets, pairs = built
+        model = mujoco.MjModel.from_xml_string(xml, assets=assets)
         data = mujoco.MjData(model)
 
+        robot_index = tuple(_index_robot(model, f"robot{i}/") for i in range(robots))
         robot_index = tuple(_index_robot(model, f"robot{i}/") for i in range(robots))
         part_index = tuple(_index_part(model, p) for p in parts)
         magnets = [

@@ -12,9 +12,10 @@ from assembly_cell.scenarios.errors import InputError
 
 def _frozen(values, shape: tuple[int, ...], what: str) -> np.ndarray:
     arr = np.array(values, dtype=float).reshape(-1)
-    if arr.shape != (int(np.prod(shape)),):
-        raise InputError(f"{what} must have {int(np.prod(shape))} numbers, got {arr.size}")
-    if not np.all(np.isfinite(arr)):
+    size = math.prod(shape)
+    if arr.shape != (size,):
+        raise InputError(f"{what} must have {size} numbers, got {arr.size}")
+    if not all(map(math.isfinite, arr.tolist())):
         raise InputError(f"{what} must be finite, got {arr.tolist()}")
     arr = arr.reshape(shape)
     arr.setflags(write=False)
@@ -39,6 +40,20 @@ def quat_normalize(q) -> np.ndarray:
     if abs(n - 1.0) > _UNIT_TOL:
         q = q / n
     return q if q[0] >= 0 else -q
+
+
+def _unit(q: np.ndarray) -> np.ndarray:
+    """quat_normalize of a finite float array of shape (4,), read-only: the same arithmetic
+    (np.linalg.norm of a vector is the square root of its dot with itself)."""
+    n = math.sqrt(q.dot(q))
+    if not math.isfinite(n) or n < 1e-12:
+        raise InputError(f"quaternion {q.tolist()} has norm zero")
+    if abs(n - 1.0) > _UNIT_TOL:
+        q = q / n
+    if q[0] < 0:
+        q = -q
+    q.setflags(write=False)
+    return q
 
 
 def quat_mul(a, b) -> np.ndarray:
@@ -116,9 +131,7 @@ class Pose:
 
     def __init__(self, pos=(0.0, 0.0, 0.0), quat=(1.0, 0.0, 0.0, 0.0)):
         object.__setattr__(self, "pos", _frozen(pos, (3,), "position"))
-        q = quat_normalize(_frozen(quat, (4,), "quaternion"))
-        q.setflags(write=False)
-        object.__setattr__(self, "quat", q)
+        object.__setattr__(self, "quat", _unit(_frozen(quat, (4,), "quaternion")))
 
     @staticmethod
     def identity() -> Pose:
@@ -169,20 +182,12 @@ class Pose:
 
 def _computed(pos: np.ndarray, quat: np.ndarray) -> Pose:
     """Pose(pos, quat) for fresh float arrays of shape (3,) and (4,) (a product or an inverse):
-    the same values bit for bit, without __init__'s copies; anything not finite or of norm
-    zero takes __init__'s path to its error."""
+    the same values bit for bit, without __init__'s copies; anything not finite takes
+    __init__'s path to its error."""
     if not all(map(math.isfinite, pos.tolist() + quat.tolist())):
         return Pose(pos, quat)
-    n = math.sqrt(quat.dot(quat))
-    if n < 1e-12:
-        return Pose(pos, quat)
-    if abs(n - 1.0) > _UNIT_TOL:
-        quat = quat / n
-    if quat[0] < 0:
-        quat = -quat
     pos.setflags(write=False)
-    quat.setflags(write=False)
     pose = object.__new__(Pose)
     object.__setattr__(pose, "pos", pos)
-    object.__setattr__(pose, "quat", quat)
+    object.__setattr__(pose, "quat", _unit(quat))
     return pose
