@@ -59,13 +59,14 @@ class IndependentQuery:
             int(g): p.name for p in self.world.parts for g in self.world.part(p.name).geom_ids
         }
         self.model = m
+        self.far = {
+            name: Pose((20.0 + k, 20.0, -5.0)) for k, name in enumerate(self.world.part_names)
+        }
 
     def collisions(self, q, world_T_parts, grasped) -> list[tuple[str, str]]:
         w = self.world
-        far = 20.0
-        for k, name in enumerate(w.part_names):
-            pose = world_T_parts.get(name, Pose((far + k, far, -5.0)))
-            set_part_pose(w, name, pose)
+        for name in w.part_names:
+            set_part_pose(w, name, world_T_parts.get(name, self.far[name]))
         set_robot_configuration(w, 0, q)
         mujoco.mj_forward(w.model, w.data)
         hits = []

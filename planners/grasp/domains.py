@@ -281,7 +281,10 @@ def holding_configurations(
 
 
 def _collisions(
-    checker: DomainChecker, qs: np.ndarray, world_T_parts: Mapping[str, Pose], grasped: str
+    checker: DomainChecker,
+    qs: np.ndarray,
+    world_T_parts: Mapping[str, Pose],
+    grasped: str | None,
 ) -> np.ndarray:
     """(N, 3) environment, self, assembly answers for the configurations qs: in one batch when
     the checker has `configurations_collisions` (cell.collision), else one query each."""
@@ -505,16 +508,19 @@ def clear_of_lying_parts(
 ) -> np.ndarray:
     """Which configurations touch no part outside `assembly` at its initial pose. Bounding
     circles seen from above (the checker's robot `bounds` when it has them) skip the far parts;
-    one MuJoCo pass answers for the near ones."""
+    one MuJoCo pass answers for the near ones (a batch per set of near parts)."""
     inside = set(task.assembly_parts(assembly))
     lying = [p for p in task.parts if p.name not in inside]
     keep = np.ones(len(configs), bool)
     if not lying or len(configs) == 0:
         return keep
     near = near_parts(configs, lying, getattr(checker, "bounds", None))
-    for i in np.flatnonzero(near.any(axis=1)):
-        poses = {p.name: p.world_T_initial for p, n in zip(lying, near[i], strict=True) if n}
-        keep[i] = not checker.configuration_collisions(configs[i], poses, None)["assembly"]
+    rows = np.flatnonzero(near.any(axis=1))
+    patterns, group = np.unique(near[rows], axis=0, return_inverse=True)
+    for g, pattern in enumerate(patterns):
+        mine = rows[group.reshape(-1) == g]
+        poses = {p.name: p.world_T_initial for p, n in zip(lying, pattern, strict=True) if n}
+        keep[mine] = ~_collisions(checker, configs[mine], poses, None)[:, 2]
     return keep
 
 
