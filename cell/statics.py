@@ -66,19 +66,28 @@ class ArmStatics:
         """`load` of N configurations (N, 8) holding the same load: (N, 5), each row as `load`
         gives it (the same MuJoCo calls, without the per-call checks)."""
         qs = np.asarray(qs, dtype=float).reshape(-1, CONFIG_DIM)
-        m, d = self.m, self.d
+        m, d, bias, jacp = self.m, self.d, self.bias, self.jacp
         weight = load_kg * m.opt.gravity
         com = None if load_kg <= 0.0 else np.asarray(load_com, dtype=float)
+        qpos = _as_slice(self.qadr) or self.qadr
+        arm = _as_slice(self.arm) or self.arm
         out = np.empty((len(qs), len(self.arm)))
         d.qvel[:] = 0.0
         for i, q in enumerate(qs):
-            d.qpos[self.qadr] = q
+            d.qpos[qpos] = q
             mujoco.mj_kinematics(m, d)
             mujoco.mj_comPos(m, d)
-            mujoco.mj_rne(m, d, 0, self.bias)
-            tau = self.bias[self.arm].copy()
-            if com is not None:
-                mujoco.mj_jac(m, d, self.jacp, None, com, self.gripper)
-                tau -= self.jacp[:, self.arm].T @ weight
-            out[i] = tau
+            mujoco.mj_rne(m, d, 0, bias)
+            if com is None:
+                out[i] = bias[arm]
+            else:
+                mujoco.mj_jac(m, d, jacp, None, com, self.gripper)
+                out[i] = bias[arm] - jacp[:, self.arm].T @ weight
         return np.abs(out) / self.effort
+
+
+def _as_slice(index: np.ndarray) -> slice | None:
+    """The consecutive addresses `index` as a slice (a view, cheaper to index), else None."""
+    if len(index) and np.array_equal(index, np.arange(index[0], index[0] + len(index))):
+        return slice(int(index[0]), int(index[0]) + len(index))
+    return None
