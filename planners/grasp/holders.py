@@ -112,17 +112,18 @@ def grasp_labels(task: Task, assembly: str) -> list[Label]:
 
 
 def tcp_points(task: Task, labels: Sequence[Label], world_T_goal: Pose) -> np.ndarray:
-    """World TCP positions (k, 3) of the grasps `labels` with the assembly at `world_T_goal`."""
-    return np.array(
-        [
-            (
-                world_T_goal
-                @ task.goal[lab.part]
-                @ task_grasps(task, lab.part)[lab.grasp].part_T_tcp
-            ).pos
-            for lab in labels
-        ]
-    ).reshape(-1, 3)
+    """World TCP positions (k, 3) of the grasps `labels` with the assembly at `world_T_goal`:
+    (world_T_goal @ goal_T_part @ part_T_tcp).pos, the part's world frame composed once."""
+    frames: dict[str, tuple] = {}
+    points = []
+    for lab in labels:
+        if lab.part not in frames:
+            world_T_part = world_T_goal @ task.goal[lab.part]
+            grasps = task_grasps(task, lab.part)
+            frames[lab.part] = (world_T_part.pos, world_T_part.rotation, grasps)
+        pos, rot, grasps = frames[lab.part]
+        points.append(pos + rot @ grasps[lab.grasp].part_T_tcp.pos)
+    return np.array(points).reshape(-1, 3)
 
 
 def world_com(task: Task, assembly: str, world_T_goal: Pose) -> tuple[float, np.ndarray]:
