@@ -14,9 +14,7 @@ below set and read configurations and poses with checked input.
 
 from __future__ import annotations
 
-import hashlib
 import math
-import pickle
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -25,6 +23,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from assembly_cell.cell import model_cache
 from assembly_cell.cell.collision_bits import PART_TOUCHING_ALL
 from assembly_cell.cell.gl_backend import import_mjcf
 from assembly_cell.models import YOUBOT_SCENE_XML, YOUBOT_XML
@@ -235,32 +234,14 @@ def joined_pairs(
     return tuple(pairs)
 
 
-_MODELS: dict[bytes, tuple] = {}
-"""Compiled-from MJCF of recent Worlds by their inputs (`_model_key`), most recent last: a
-World of the same parts, robots and goal (every CellSession, checker and test of one task)
-compiles the same XML again instead of assembling the MJCF tree anew."""
-_MODELS_KEPT = 32
+def _joined(parts, goal) -> tuple[tuple[str, str], ...]:
+    return joined_pairs(parts, goal) if goal is not None and len(parts) > 1 else ()
 
 
-def _model_key(parts, robots, goal, cell, floor, robot_xml: Path, scene_xml: Path) -> bytes:
-    """Everything the MJCF of a World depends on, hashed: the parts (pickled, exact), the
-    goal poses, the robots, the cell, the floor and the robot and scene files' bytes."""
-    h = hashlib.sha256()
-    h.update(pickle.dumps((parts, robots, cell, floor, str(robot_xml), str(scene_xml))))
-    if goal is not None:
-        h.update(
-            pickle.dumps(sorted((k, v.pos.tobytes(), v.quat.tobytes()) for k, v in goal.items()))
-        )
-    h.update(robot_xml.read_bytes())
-    if scene_xml.is_file():
-        h.update(scene_xml.read_bytes())
-    return h.digest()
-
-
-def _build_mjcf(parts, robots, goal, floor, robot_xml: Path, scene_xml: Path) -> tuple:
-    """(root, XML, assets, joined pairs) of a World: the scene, the robots attached at their
-    mounts, the parts on free joints, every magnet and joint weld (inactive)."""
-    pairs = joined_pairs(parts, goal) if goal is not None and len(parts) > 1 else ()
+def _build_mjcf(parts, robots, goal, floor, robot_xml: Path, scene_xml: Path):
+    """The MJCF tree of a World: the scene, the robots attached at their mounts, the parts on
+    free joints, every magnet and joint weld (inactive)."""
+    pairs = _joined(parts, goal)
     root = _scene_root(scene_xml) if floor else mjcf.RootElement(model="query")
     offscreen = getattr(root.visual, "global")
     offscreen.offwidth, offscreen.offheight = OFFSCREEN_SIZE
@@ -297,20 +278,18 @@ def _build_mjcf(parts, robots, goal, floor, robot_xml: Path, scene_xml: Path) ->
             solimp=list(MAGNET_SOLIMP),
             relpose=[*a_T_b.pos.tolist(), *a_T_b.quat.tolist()],
         )
-    return root, root.to_xml_string(), root.get_assets(), pairs
+    return root
 
 
 @dataclass(frozen=True, eq=False)
 class World:
-    """A compiled cell: `root` (mjcf; shared by the Worlds of the same inputs, read only),
-    `model`, execution `data`, index maps (read-only).
+    """A compiled cell: `root` (mjcf), `model`, execution `data`, index maps (read-only).
 
     `World(parts, robots=K, goal=...)` with a sequence of Parts, or `World(task)` with a Task
     (robots, goal and cell size taken from it unless given). `floor=False` leaves out the scene
     (used by collision query worlds).
     """
 
-    root: mjcf.RootElement
     model: mujoco.MjModel
     data: mujoco.MjData
     robots: tuple[RobotIndex, ...]
@@ -351,16 +330,14 @@ class World:
         robot_xml = Path(robot_xml)
         if not robot_xml.is_file():
             raise InputError(f"robot model {robot_xml} does not exist")
-        key = _model_key(parts, robots, goal, cell, floor, robot_xml, Path(scene_xml))
-        built = _MODELS.get(key)
-        if built is None:
-            built = _build_mjcf(parts, robots, goal, floor, robot_xml, Path(scene_xml))
-            _MODELS[key] = built
-            while len(_MODELS) > _MODELS_KEPT:
-                _MODELS.pop(next(iter(_MODELS)))
-        else:
-            _MODELS[key] = _MODELS.pop(key)
-        root, xml, assets, pairs = built
+        inputs = (parts, robots, goal, floor, robot_xml, Path(scene_xml))
+        key = model_cache.model_key(parts, robots, goal, cell, floor, robot_xml, Path(scene_xml))
+        root, entry = None, model_cache.lookup(key)
+        if entry is None:
+            root = _build_mjcf(*inputs)
+            entry = (root.to_xml_string(), root.get_assets(), _joined(parts, goal))
+            model_cache.keep(key, entry)
+        xml, assets, pairs = entry
         model = mujoco.MjModel.from_xml_string(xml, assets=assets)
         data = mujoco.MjData(model)
 
@@ -373,7 +350,8 @@ class World:
         floor_ids = [g for g in range(model.ngeom) if model.geom_bodyid[g] == 0]
         index = {n: k for k, n in enumerate(names)}
         for name, value in (
-            ("root", root),
+            ("_root", root),
+            ("_inputs", inputs),
             ("model", model),
             ("data", data),
             ("robots", robot_index),
@@ -392,6 +370,14 @@ class World:
         ):
             object.__setattr__(self, name, value)
         reset(self)
+
+    @property
+    def root(self) -> mjcf.RootElement:
+        """The MJCF tree the model compiles (assembled again on first use when the World
+        reused a kept XML, cell.model_cache)."""
+        if self._root is None:
+            object.__setattr__(self, "_root", _build_mjcf(*self._inputs))
+        return self._root
 
     @property
     def part_names(self) -> tuple[str, ...]:
