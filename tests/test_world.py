@@ -1,5 +1,7 @@
 """World composition: compiles, names, physics without warnings, poses, magnets, bad input."""
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import pytest
@@ -8,6 +10,7 @@ from assembly_cell.cell import kinematics as kin
 from assembly_cell.cell import world as W
 from assembly_cell.cell.collision_bits import PART_TOUCHING_ALL
 from assembly_cell.cell.world import World
+from assembly_cell.scenarios.builtin import builtin_task
 from assembly_cell.scenarios.errors import InputError
 from assembly_cell.scenarios.poses import Pose, axis_angle_quat
 from tests.conftest import CANDLE, block_part, plate_part
@@ -217,3 +220,31 @@ def test_world_from_a_task_joins_every_operation():
         relpose = world.model.eq_data[world.joint_weld_ids[k], 3:10]
         want = task.goal[pa].inverse() @ task.goal[pb]
         assert Pose(relpose[:3], relpose[3:]).distance(want)[0] < 1e-9
+
+
+def test_a_world_of_the_same_inputs_reuses_the_kept_xml_and_compiles_the_same_model():
+    """cell.model_cache: the second World of a task compiles the kept XML (same model sizes,
+    names and initial state), rebuilds its MJCF tree only when asked, to the same XML; a part
+    moved by a millimetre is another key."""
+    from assembly_cell.cell import model_cache
+
+    task = builtin_task("stairs-2")
+    model_cache.clear()
+    first = World(task)
+    assert len(model_cache._ENTRIES) == 1
+    second = World(task)
+    assert len(model_cache._ENTRIES) == 1 and second._root is None
+    assert (second.model.ngeom, second.model.nbody, second.model.neq) == (
+        first.model.ngeom,
+        first.model.nbody,
+        first.model.neq,
+    )
+    np.testing.assert_array_equal(second.data.qpos, first.data.qpos)
+    assert second.root.to_xml_string() == first.root.to_xml_string()
+    moved = dataclasses.replace(
+        task.parts[0], world_T_initial=Pose(task.parts[0].world_T_initial.pos + [0.001, 0, 0])
+    )
+    key = model_cache.model_key
+    args = (task.robots, task.goal, task.cell_size, True, W.YOUBOT_XML, W.YOUBOT_SCENE_XML)
+    assert key(tuple(task.parts), *args) == key(tuple(task.parts), *args)
+    assert key((moved, *task.parts[1:]), *args) != key(tuple(task.parts), *args)
