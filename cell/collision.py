@@ -351,6 +351,39 @@ class CollisionChecker:
         kinds = self._classify(self._single_contacts(q, world_T_parts, fingers), g)
         return {k: bool(np.any(v)) for k, v in kinds.items()}
 
+    def configurations_collisions(
+        self, qs, world_T_parts: Mapping[str, Pose] | None = None, grasped: str | None = None
+    ) -> np.ndarray:
+        """configuration_collisions for N configurations (N, 8) with the parts placed once:
+        (N, 3) booleans, columns environment, self, assembly (the fingers as they are)."""
+        g = self._grasped_index(grasped)
+        qs = np.asarray(qs, dtype=float).reshape(-1, CONFIG_DIM)
+        if not np.all(np.isfinite(qs)):
+            for q in qs:
+                check_configuration(q)
+        for kind in ("environment", "self", "assembly"):
+            self.counts[kind] += len(qs)
+        w = self._single
+        self._place_parts(world_T_parts or {})
+        m, d = w.model, w.data
+        adr = self._single_adr
+        found = [np.zeros((0, 2), np.int32)]
+        counts = np.zeros(len(qs), int)
+        for i, q in enumerate(qs):
+            d.qpos[adr] = q
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_collision(m, d)
+            if d.ncon:
+                counts[i] = d.ncon
+                found.append(d.contact.geom[: d.ncon].copy())
+        pairs = np.concatenate(found)
+        kinds = self._classify(pairs, g)
+        owner = np.repeat(np.arange(len(qs)), counts)
+        out = np.zeros((len(qs), 3), bool)
+        for k, kind in enumerate(("environment", "self", "assembly")):
+            out[owner[kinds[kind]], k] = True
+        return out
+
     def explain(
         self, q, world_T_parts=None, grasped=None, fingers=None
     ) -> tuple[tuple[str, str, str], ...]:

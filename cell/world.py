@@ -23,6 +23,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from assembly_cell.cell import model_cache
 from assembly_cell.cell.collision_bits import PART_TOUCHING_ALL
 from assembly_cell.cell.gl_backend import import_mjcf
 from assembly_cell.models import YOUBOT_SCENE_XML, YOUBOT_XML
@@ -233,6 +234,53 @@ def joined_pairs(
     return tuple(pairs)
 
 
+def _joined(parts, goal) -> tuple[tuple[str, str], ...]:
+    return joined_pairs(parts, goal) if goal is not None and len(parts) > 1 else ()
+
+
+def _build_mjcf(parts, robots, goal, floor, robot_xml: Path, scene_xml: Path):
+    """The MJCF tree of a World: the scene, the robots attached at their mounts, the parts on
+    free joints, every magnet and joint weld (inactive)."""
+    pairs = _joined(parts, goal)
+    root = _scene_root(scene_xml) if floor else mjcf.RootElement(model="query")
+    offscreen = getattr(root.visual, "global")
+    offscreen.offwidth, offscreen.offheight = OFFSCREEN_SIZE
+    robot_models = []
+    for i in range(robots):
+        robot = mjcf.from_path(str(robot_xml))
+        robot.model = f"robot{i}"
+        for key in robot.find_all("key"):
+            key.remove()
+        root.worldbody.add("site", name=f"robot{i}_mount", pos=[0, 0, 0]).attach(robot)
+        robot_models.append(robot)
+    part_bodies = {p.name: _add_part(root, p) for p in parts}
+    for i, robot in enumerate(robot_models):
+        gripper = robot.find("body", GRIPPER_BODY)
+        for p in parts:
+            root.equality.add(
+                "weld",
+                name=f"magnet_robot{i}_{p.name}",
+                body1=gripper,
+                body2=part_bodies[p.name],
+                active="false",
+                solref=list(MAGNET_SOLREF),
+                solimp=list(MAGNET_SOLIMP),
+            )
+    for a, b in pairs:
+        a_T_b = goal[a].inverse() @ goal[b]
+        root.equality.add(
+            "weld",
+            name=f"joint_{a}_{b}",
+            body1=part_bodies[a],
+            body2=part_bodies[b],
+            active="false",
+            solref=list(MAGNET_SOLREF),
+            solimp=list(MAGNET_SOLIMP),
+            relpose=[*a_T_b.pos.tolist(), *a_T_b.quat.tolist()],
+        )
+    return root
+
+
 @dataclass(frozen=True, eq=False)
 class World:
     """A compiled cell: `root` (mjcf), `model`, execution `data`, index maps (read-only).
@@ -242,7 +290,6 @@ class World:
     (used by collision query worlds).
     """
 
-    root: mjcf.RootElement
     model: mujoco.MjModel
     data: mujoco.MjData
     robots: tuple[RobotIndex, ...]
@@ -283,47 +330,18 @@ class World:
         robot_xml = Path(robot_xml)
         if not robot_xml.is_file():
             raise InputError(f"robot model {robot_xml} does not exist")
-        pairs = joined_pairs(parts, goal) if goal is not None and len(parts) > 1 else ()
-
-        root = _scene_root(Path(scene_xml)) if floor else mjcf.RootElement(model="query")
-        offscreen = getattr(root.visual, "global")
-        offscreen.offwidth, offscreen.offheight = OFFSCREEN_SIZE
-        robot_models = []
-        for i in range(robots):
-            robot = mjcf.from_path(str(robot_xml))
-            robot.model = f"robot{i}"
-            for key in robot.find_all("key"):
-                key.remove()
-            root.worldbody.add("site", name=f"robot{i}_mount", pos=[0, 0, 0]).attach(robot)
-            robot_models.append(robot)
-        part_bodies = {p.name: _add_part(root, p) for p in parts}
-        for i, robot in enumerate(robot_models):
-            gripper = robot.find("body", GRIPPER_BODY)
-            for p in parts:
-                root.equality.add(
-                    "weld",
-                    name=f"magnet_robot{i}_{p.name}",
-                    body1=gripper,
-                    body2=part_bodies[p.name],
-                    active="false",
-                    solref=list(MAGNET_SOLREF),
-                    solimp=list(MAGNET_SOLIMP),
-                )
-        for a, b in pairs:
-            a_T_b = goal[a].inverse() @ goal[b]
-            root.equality.add(
-                "weld",
-                name=f"joint_{a}_{b}",
-                body1=part_bodies[a],
-                body2=part_bodies[b],
-                active="false",
-                solref=list(MAGNET_SOLREF),
-                solimp=list(MAGNET_SOLIMP),
-                relpose=[*a_T_b.pos.tolist(), *a_T_b.quat.tolist()],
-            )
-        model = mujoco.MjModel.from_xml_string(root.to_xml_string(), assets=root.get_assets())
+        inputs = (parts, robots, goal, floor, robot_xml, Path(scene_xml))
+        key = model_cache.model_key(parts, robots, goal, cell, floor, robot_xml, Path(scene_xml))
+        root, entry = None, model_cache.lookup(key)
+        if entry is None:
+            root = _build_mjcf(*inputs)
+            entry = (root.to_xml_string(), root.get_assets(), _joined(parts, goal))
+            model_cache.keep(key, entry)
+        xml, assets, pairs = entry
+        model = mujoco.MjModel.from_xml_string(xml, assets=assets)
         data = mujoco.MjData(model)
 
+        robot_index = tuple(_index_robot(model, f"robot{i}/") for i in range(robots))
         robot_index = tuple(_index_robot(model, f"robot{i}/") for i in range(robots))
         part_index = tuple(_index_part(model, p) for p in parts)
         magnets = [
@@ -332,7 +350,8 @@ class World:
         floor_ids = [g for g in range(model.ngeom) if model.geom_bodyid[g] == 0]
         index = {n: k for k, n in enumerate(names)}
         for name, value in (
-            ("root", root),
+            ("_root", root),
+            ("_inputs", inputs),
             ("model", model),
             ("data", data),
             ("robots", robot_index),
@@ -351,6 +370,14 @@ class World:
         ):
             object.__setattr__(self, name, value)
         reset(self)
+
+    @property
+    def root(self) -> mjcf.RootElement:
+        """The MJCF tree the model compiles (assembled again on first use when the World
+        reused a kept XML, cell.model_cache)."""
+        if self._root is None:
+            object.__setattr__(self, "_root", _build_mjcf(*self._inputs))
+        return self._root
 
     @property
     def part_names(self) -> tuple[str, ...]:

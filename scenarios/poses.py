@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -11,9 +12,10 @@ from assembly_cell.scenarios.errors import InputError
 
 def _frozen(values, shape: tuple[int, ...], what: str) -> np.ndarray:
     arr = np.array(values, dtype=float).reshape(-1)
-    if arr.shape != (int(np.prod(shape)),):
-        raise InputError(f"{what} must have {int(np.prod(shape))} numbers, got {arr.size}")
-    if not np.all(np.isfinite(arr)):
+    size = math.prod(shape)
+    if arr.shape != (size,):
+        raise InputError(f"{what} must have {size} numbers, got {arr.size}")
+    if not all(map(math.isfinite, arr.tolist())):
         raise InputError(f"{what} must be finite, got {arr.tolist()}")
     arr = arr.reshape(shape)
     arr.setflags(write=False)
@@ -23,6 +25,11 @@ def _frozen(values, shape: tuple[int, ...], what: str) -> np.ndarray:
 # A quaternion already unit to within rounding is kept as is, so that normalising is idempotent
 # (Pose(p.pos, p.quat) == p bit for bit, which exact file round trips rely on).
 _UNIT_TOL = 4 * np.finfo(float).eps
+
+
+def _floats(v) -> list:
+    """The numbers of v as Python floats (the same values; faster scalar arithmetic)."""
+    return v.tolist() if isinstance(v, np.ndarray) else [float(x) for x in v]
 
 
 def quat_normalize(q) -> np.ndarray:
@@ -35,9 +42,23 @@ def quat_normalize(q) -> np.ndarray:
     return q if q[0] >= 0 else -q
 
 
+def _unit(q: np.ndarray) -> np.ndarray:
+    """quat_normalize of a finite float array of shape (4,), read-only: the same arithmetic
+    (np.linalg.norm of a vector is the square root of its dot with itself)."""
+    n = math.sqrt(q.dot(q))
+    if not math.isfinite(n) or n < 1e-12:
+        raise InputError(f"quaternion {q.tolist()} has norm zero")
+    if abs(n - 1.0) > _UNIT_TOL:
+        q = q / n
+    if q[0] < 0:
+        q = -q
+    q.setflags(write=False)
+    return q
+
+
 def quat_mul(a, b) -> np.ndarray:
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
+    aw, ax, ay, az = _floats(a)
+    bw, bx, by, bz = _floats(b)
     return np.array(
         [
             aw * bw - ax * bx - ay * by - az * bz,
@@ -53,7 +74,7 @@ def quat_conj(q) -> np.ndarray:
 
 
 def quat_to_mat(q) -> np.ndarray:
-    w, x, y, z = q
+    w, x, y, z = _floats(q)
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
@@ -110,9 +131,7 @@ class Pose:
 
     def __init__(self, pos=(0.0, 0.0, 0.0), quat=(1.0, 0.0, 0.0, 0.0)):
         object.__setattr__(self, "pos", _frozen(pos, (3,), "position"))
-        q = quat_normalize(_frozen(quat, (4,), "quaternion"))
-        q.setflags(write=False)
-        object.__setattr__(self, "quat", q)
+        object.__setattr__(self, "quat", _unit(_frozen(quat, (4,), "quaternion")))
 
     @staticmethod
     def identity() -> Pose:
@@ -134,11 +153,11 @@ class Pose:
         return m
 
     def __matmul__(self, other: Pose) -> Pose:
-        return Pose(self.pos + self.rotation @ other.pos, quat_mul(self.quat, other.quat))
+        return _computed(self.pos + self.rotation @ other.pos, quat_mul(self.quat, other.quat))
 
     def inverse(self) -> Pose:
         qc = quat_conj(self.quat)
-        return Pose(-(quat_to_mat(qc) @ self.pos), qc)
+        return _computed(-(quat_to_mat(qc) @ self.pos), qc)
 
     def apply(self, point) -> np.ndarray:
         return self.pos + self.rotation @ np.asarray(point, dtype=float)
@@ -159,3 +178,16 @@ class Pose:
 
     def __repr__(self) -> str:
         return f"Pose(pos={self.pos.tolist()}, quat={self.quat.tolist()})"
+
+
+def _computed(pos: np.ndarray, quat: np.ndarray) -> Pose:
+    """Pose(pos, quat) for fresh float arrays of shape (3,) and (4,) (a product or an inverse):
+    the same values bit for bit, without __init__'s copies; anything not finite takes
+    __init__'s path to its error."""
+    if not all(map(math.isfinite, pos.tolist() + quat.tolist())):
+        return Pose(pos, quat)
+    pos.setflags(write=False)
+    pose = object.__new__(Pose)
+    object.__setattr__(pose, "pos", pos)
+    object.__setattr__(pose, "quat", _unit(quat))
+    return pose

@@ -33,7 +33,7 @@ from typing import Protocol
 import numpy as np
 
 from assembly_cell.cell import kinematics, statics
-from assembly_cell.cell.kinematics import grasp_configurations
+from assembly_cell.cell.kinematics import grasp_configurations_batch
 from assembly_cell.cell.statics import ArmStatics
 from assembly_cell.planners.grasp import holders as holders_module
 from assembly_cell.planners.grasp.csp import Label, Variable
@@ -228,7 +228,8 @@ def holding_configurations(
     domain at a higher one whose grasps are stable at the lower limit."""
     half = np.asarray(task.cell_size, dtype=float) / 2.0
     stats: dict = dict.fromkeys(DomainStats.__dataclass_fields__, 0)
-    stats["mass_kg"], goal_com = assembly_mass_com(task, assembly)
+    mass_com = assembly_mass_com(task, assembly)
+    stats["mass_kg"], goal_com = mass_com
     arm = _arm_statics()
     stats["torque_limit"] = params.torque_limit
     stats["holders"] = holders
@@ -243,39 +244,58 @@ def holding_configurations(
     stable = dict(
         zip(every, judge(task, assembly, every, world_T_goal, params.torque_limit), strict=True)
     )
+    world_com = world_T_goal.apply(goal_com)
     for part in parts:
+        reachable = []
         for gi, grasp in enumerate(task_grasps(task, part)):
             stats["grasps"] += 1
             if not stable[Label(part, gi)]:
-                unstable.append(grasp_torque(task, assembly, part, grasp, world_T_goal))
+                unstable.append(grasp_torque(task, assembly, part, grasp, world_T_goal, mass_com))
                 continue
-            world_T_tcp = world_T_parts[part] @ grasp.part_T_tcp
-            world_com = world_T_goal.apply(goal_com)
             stats["base_samples"] += params.base_samples
-            rng = _variable_rng(params, *rng_key, part, gi)
-            candidates = grasp_configurations(world_T_tcp, params.base_samples, rng)
-            stats["unreachable"] += max(0, params.base_samples - len(candidates))
-            for q in candidates:
-                if np.any(np.abs(q[:2]) > half):
-                    stats["outside_cell"] += 1
-                    continue
-                if arm.load(q, stats["mass_kg"], world_com).max() > params.effort_fraction:
-                    stats["overloaded"] += 1
-                    continue
-                hits = checker.configuration_collisions(q, world_T_parts, part)
-                if hits["self"]:
-                    stats["self_collision"] += 1
-                elif hits["environment"]:
-                    stats["floor_collision"] += 1
-                elif hits["assembly"]:
-                    stats["assembly_collision"] += 1
-                else:
-                    configs.append(q)
-                    labels.append(Label(part, gi))
+            reachable.append((gi, world_T_parts[part] @ grasp.part_T_tcp))
+        rngs = [_variable_rng(params, *rng_key, part, gi) for gi, _ in reachable]
+        found = grasp_configurations_batch([tcp for _, tcp in reachable], params.base_samples, rngs)
+        for (gi, _), qs in zip(reachable, found, strict=True):
+            stats["unreachable"] += max(0, params.base_samples - len(qs))
+            if not len(qs):
+                continue
+            inside = ~np.any(np.abs(qs[:, :2]) > half, axis=1)
+            stats["outside_cell"] += int(np.count_nonzero(~inside))
+            qs = qs[inside]
+            held = arm.loads(qs, stats["mass_kg"], world_com).max(axis=1) <= params.effort_fraction
+            stats["overloaded"] += int(np.count_nonzero(~held))
+            qs = qs[held]
+            hits = _collisions(checker, qs, world_T_parts, part)
+            env, own, other = hits[:, 0], hits[:, 1], hits[:, 2]
+            stats["self_collision"] += int(np.count_nonzero(own))
+            stats["floor_collision"] += int(np.count_nonzero(env & ~own))
+            stats["assembly_collision"] += int(np.count_nonzero(other & ~own & ~env))
+            free = ~(env | own | other)
+            configs.extend(qs[free])
+            labels.extend([Label(part, gi)] * int(np.count_nonzero(free)))
     stats["kept"] = len(labels)
     stats["unstable_grasps"] = len(unstable)
     stats["least_unstable_torque"] = min(unstable) if unstable else None
     return Domain(np.array(configs).reshape(-1, 8), labels, DomainStats(**stats))
+
+
+def _collisions(
+    checker: DomainChecker,
+    qs: np.ndarray,
+    world_T_parts: Mapping[str, Pose],
+    grasped: str | None,
+) -> np.ndarray:
+    """(N, 3) environment, self, assembly answers for the configurations qs: in one batch when
+    the checker has `configurations_collisions` (cell.collision), else one query each."""
+    batch = getattr(checker, "configurations_collisions", None)
+    if batch is not None:
+        return np.asarray(batch(qs, world_T_parts, grasped), bool).reshape(-1, 3)
+    out = np.zeros((len(qs), 3), bool)
+    for i, q in enumerate(qs):
+        hits = checker.configuration_collisions(q, world_T_parts, grasped)
+        out[i] = hits["environment"], hits["self"], hits["assembly"]
+    return out
 
 
 def operation_part_poses(task: Task, op_index: int) -> dict[str, Pose]:
@@ -348,10 +368,13 @@ def clear_of_floor(task: Task, assembly: str, world_T_goal: Pose) -> bool:
     return lowest >= HANDOFF_FLOOR_CLEARANCE
 
 
-def label_torque(task: Task, assembly: str, label: Label, world_T_goal: Pose) -> float:
-    """Weight torque (N m) of `assembly` at `world_T_goal` about the TCP of grasp `label`."""
+def label_torque(
+    task: Task, assembly: str, label: Label, world_T_goal: Pose, mass_com=None
+) -> float:
+    """Weight torque (N m) of `assembly` at `world_T_goal` about the TCP of grasp `label`
+    (`mass_com`: the assembly's mass and centre of mass, when known)."""
     grasp = task_grasps(task, label.part)[label.grasp]
-    return grasp_torque(task, assembly, label.part, grasp, world_T_goal)
+    return grasp_torque(task, assembly, label.part, grasp, world_T_goal, mass_com)
 
 
 HANDOFF_FLOOR_CLEARANCE = 0.03
@@ -423,7 +446,8 @@ def holder_counts(task: Task, params: DomainParams = DEFAULT_PARAMS) -> dict[tup
 def value_torques(task: Task, v: Variable, domain: Domain) -> np.ndarray:
     """The weight torque (N m) each value of v's domain puts on its gripper at v's operation."""
     pose = task.sequence[v.op].world_T_goal
-    return np.array([label_torque(task, v.assembly, lab, pose) for lab in domain.labels])
+    mass_com = assembly_mass_com(task, v.assembly)
+    return np.array([label_torque(task, v.assembly, lab, pose, mass_com) for lab in domain.labels])
 
 
 def least_torque_limit(task: Task, domains: Mapping[Variable, Domain]) -> tuple[float, Variable]:
@@ -484,16 +508,19 @@ def clear_of_lying_parts(
 ) -> np.ndarray:
     """Which configurations touch no part outside `assembly` at its initial pose. Bounding
     circles seen from above (the checker's robot `bounds` when it has them) skip the far parts;
-    one MuJoCo pass answers for the near ones."""
+    one MuJoCo pass answers for the near ones (a batch per set of near parts)."""
     inside = set(task.assembly_parts(assembly))
     lying = [p for p in task.parts if p.name not in inside]
     keep = np.ones(len(configs), bool)
     if not lying or len(configs) == 0:
         return keep
     near = near_parts(configs, lying, getattr(checker, "bounds", None))
-    for i in np.flatnonzero(near.any(axis=1)):
-        poses = {p.name: p.world_T_initial for p, n in zip(lying, near[i], strict=True) if n}
-        keep[i] = not checker.configuration_collisions(configs[i], poses, None)["assembly"]
+    rows = np.flatnonzero(near.any(axis=1))
+    patterns, group = np.unique(near[rows], axis=0, return_inverse=True)
+    for g, pattern in enumerate(patterns):
+        mine = rows[group.reshape(-1) == g]
+        poses = {p.name: p.world_T_initial for p, n in zip(lying, pattern, strict=True) if n}
+        keep[mine] = ~_collisions(checker, configs[mine], poses, None)[:, 2]
     return keep
 
 
