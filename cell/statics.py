@@ -39,6 +39,29 @@ class ArmStatics:
         self.gripper = self.m.body(GRIPPER_BODY).id
         self.jacp = np.zeros((3, self.m.nv))
         self.bias = np.zeros(self.m.nv)
+        self._qpos_at = _as_slice(self.qadr) or self.qadr
+        self._arm_at = _as_slice(self.arm) or self.arm
+
+    def _static(self, q, weight: np.ndarray | None, com) -> np.ndarray:
+        """The arm joints' static torques at q (8) with the load's weight (N, world) at com,
+        or none: one pass of MuJoCo's kinematics and inverse dynamics at rest."""
+        m, d = self.m, self.d
+        d.qpos[self._qpos_at] = q
+        d.qvel[:] = 0.0
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_rne(m, d, 0, self.bias)
+        tau = self.bias[self._arm_at]
+        if weight is None:
+            return tau.copy()
+        mujoco.mj_jac(m, d, self.jacp, None, com, self.gripper)
+        return tau - self.jacp[:, self.arm].T @ weight
+
+    def _weight(self, load_kg: float, load_com):
+        """(weight (N, world), centre (m, world)) of a held load, or (None, None) for none."""
+        if load_kg <= 0.0:
+            return None, None
+        return load_kg * self.m.opt.gravity, np.asarray(load_com, dtype=float)
 
     def torques(self, q, load_kg: float = 0.0, load_com=None) -> np.ndarray:
         """The five arm joints' static torques (N m) holding q with `load_kg` at `load_com`
@@ -46,17 +69,7 @@ class ArmStatics:
         q = np.asarray(q, dtype=float)
         if q.shape != (CONFIG_DIM,):
             raise InputError(f"a configuration has {CONFIG_DIM} numbers, got shape {q.shape}")
-        m, d = self.m, self.d
-        d.qpos[self.qadr] = q
-        d.qvel[:] = 0.0
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_comPos(m, d)
-        mujoco.mj_rne(m, d, 0, self.bias)
-        tau = self.bias[self.arm].copy()
-        if load_kg > 0.0:
-            mujoco.mj_jac(m, d, self.jacp, None, np.asarray(load_com, dtype=float), self.gripper)
-            tau -= self.jacp[:, self.arm].T @ (load_kg * m.opt.gravity)
-        return tau
+        return self._static(q, *self._weight(load_kg, load_com))
 
     def load(self, q, load_kg: float = 0.0, load_com=None) -> np.ndarray:
         """|torque| / effort of the five arm joints (1.0 = a joint at its effort)."""
@@ -66,23 +79,10 @@ class ArmStatics:
         """`load` of N configurations (N, 8) holding the same load: (N, 5), each row as `load`
         gives it (the same MuJoCo calls, without the per-call checks)."""
         qs = np.asarray(qs, dtype=float).reshape(-1, CONFIG_DIM)
-        m, d, bias, jacp = self.m, self.d, self.bias, self.jacp
-        weight = load_kg * m.opt.gravity
-        com = None if load_kg <= 0.0 else np.asarray(load_com, dtype=float)
-        qpos = _as_slice(self.qadr) or self.qadr
-        arm = _as_slice(self.arm) or self.arm
+        weight, com = self._weight(load_kg, load_com)
         out = np.empty((len(qs), len(self.arm)))
-        d.qvel[:] = 0.0
         for i, q in enumerate(qs):
-            d.qpos[qpos] = q
-            mujoco.mj_kinematics(m, d)
-            mujoco.mj_comPos(m, d)
-            mujoco.mj_rne(m, d, 0, bias)
-            if com is None:
-                out[i] = bias[arm]
-            else:
-                mujoco.mj_jac(m, d, jacp, None, com, self.gripper)
-                out[i] = bias[arm] - jacp[:, self.arm].T @ weight
+            out[i] = self._static(q, weight, com)
         return np.abs(out) / self.effort
 
 
