@@ -12,6 +12,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from assembly_cell.cell.noise import DEFAULT_NOISE
 from assembly_cell.cell.physics import ExecutionParams, _Runner, execute_schedule, reset_world
 from assembly_cell.cell.render import VideoWriter
 from assembly_cell.cell.steps import Fasten, Give, Grip, Move, Release, Schedule
@@ -99,15 +100,7 @@ def test_grid_2x2_is_beyond_one_real_arm(cache):
         run_task(builtin_task("grid-2x2"), GRID_PLANNING, cache=cache)
 
 
-SIMPLE_CHAIR_NOISE = ExecutionParams(
-    noise_seed=1,
-    part_noise_m=0.003,
-    part_noise_deg=2.0,
-    sensor_noise_m=0.0005,
-    sensor_noise_deg=0.3,
-    base_noise_m=0.002,
-    base_noise_deg=0.2,
-)
+SIMPLE_CHAIR_NOISE = ExecutionParams(noise_seed=1, **DEFAULT_NOISE)
 """The documented default noise (docs/robustness.md) at seed 1, one of the 5 of 10 seeds that
 `bench noise` measures building simple-chair; the others fail on robots touching (seeds 0, 3,
 8, 9) and a fasten 7.1 mm off (seed 2), which docs/robustness.md explains."""
