@@ -37,7 +37,8 @@ def test_defaults_are_unchanged():
         0.005,
     )
     assert p.lift_reach_m == (0.0, 0.02, 0.04, 0.07, 0.1)
+    assert p.slide_out_m == 0.3
     assert p.raise_base_m == (0.0, -0.05, 0.05, -0.1, 0.1, -0.15, 0.15)
     assert (p.parallel, p.parallel_dt_s, p.parallel_delays) == (True, 0.02, (0.0, 0.25, 0.5, 0.75))
     assert p.motion_planner == "rrt-connect"
-    assert len(fields(ScheduleParams)) == 31  # every one asserted above
+    assert len(fields(ScheduleParams)) == 32  # every one asserted above

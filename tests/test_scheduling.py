@@ -1,5 +1,7 @@
 """Scheduling a real stairs-2 plan: step order, continuity of motion, the replanning hook."""
 
+import logging
+
 import numpy as np
 import pytest
 
@@ -14,6 +16,7 @@ from assembly_cell.planners.scheduling.scheduler import (
     build_schedule,
     exclude_key_variable,
 )
+from assembly_cell.scenarios.progress import END
 from tests.conftest import flat
 
 
@@ -94,3 +97,28 @@ def test_move_without_path_names_the_value_to_exclude(planned):
         build_schedule(task, allocate(task, broken), session.checker)
     assert info.value.exclude == exclude_key_variable(tread, inside)
     assert "tread1" in info.value.move
+
+
+def test_a_move_without_path_ends_the_moves_phase_naming_it(planned):
+    """The replan that follows plans grasps again: the "moves" phase must not stay open (the
+    command line would keep showing it, its clock running, as if moves were still planned)."""
+    task, session, plan, _, _ = planned
+    values = dict(plan.values)
+    landing, tread = Variable(3, "landing"), Variable(3, "tread1")
+    values[tread] = Holding(values[tread].label, values[landing].config.copy())
+    broken = Plan(plan.task, plan.digest, plan.planner, plan.seed, values, plan.links)
+    events = []
+    handler = logging.Handler(logging.INFO)
+    handler.emit = lambda record: events.append(record.progress)
+    logger = logging.getLogger("assembly_cell.planners.scheduling")
+    logger.addHandler(handler)
+    level = logger.level
+    logger.setLevel(logging.INFO)
+    try:
+        with pytest.raises(MotionPlanningError) as info:
+            build_schedule(task, allocate(task, broken), session.checker)
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(level)
+    last = [e for e in events if e.phase == "moves"][-1]
+    assert last.kind == END and f"stopped: no path for '{info.value.move}'" in last.note

@@ -14,6 +14,7 @@ import numpy as np
 
 from assembly_cell.cell.kinematics import ik_for_base, world_T_tcp
 from assembly_cell.planners.scheduling.cascade import (
+    CARTESIAN_STEP_M,
     MoveCascade,
     cartesian_waypoints,
     polyline_valid,
@@ -89,7 +90,8 @@ class NearbyPoses:
         `unstick_m` (off its floor contact, unchecked), then on a checked straight TCP line up
         and out, away from the chassis, so that a part lying partly under the chassis front
         (a flat plate picked near its far edge) comes out from under it; None if no line is
-        valid."""
+        valid. When none is (the part lies so far under the chassis that it cannot rise within
+        the arm's reach), see `slide_out_path`."""
         d = self.p.approach_m
         tcp = world_T_tcp(q)
         out = tcp.pos[:2] - q[:2]
@@ -114,6 +116,38 @@ class NearbyPoses:
                     rest = polyline_valid(list(line), valid, self.p.fine_resolution)
                     if rest is not None:
                         return np.concatenate([first, rest[1:]])
+        slide = self.slide_out_path(unstuck[0], np.r_[out, 0.0], valid)
+        return None if slide is None else np.concatenate([first, slide[1:]])
+
+    def slide_out_path(self, q: np.ndarray, out: np.ndarray, valid) -> np.ndarray | None:
+        """Waypoints from q (the part just off the floor) sliding the TCP horizontally along
+        `out` (a unit 3-vector) in steps of `CARTESIAN_STEP_M`, base unchanged, then up on a
+        straight TCP line at the first reach from which one is valid; None when the slide
+        meets something or leaves the arm's reach first, out to `slide_out_m`. A panel
+        picked by its centre with its near edge under the chassis slides out from under it
+        at the unstick height before it rises. Every segment is checked at the fine
+        resolution."""
+        d = self.p.approach_m
+        res = self.p.fine_resolution
+        tcp = world_T_tcp(q)
+        pieces = [q[None]]
+        here = q
+        for k in range(1, math.floor(self.p.slide_out_m / CARTESIAN_STEP_M + 1e-9) + 1):
+            target = Pose(tcp.pos + k * CARTESIAN_STEP_M * out, tcp.quat)
+            options = shifted_options(here, target)
+            line = None if not options else cartesian_waypoints(here, options[0])
+            leg = None if line is None else polyline_valid(list(line), valid, res)
+            if leg is None:
+                return None
+            pieces.append(leg[1:])
+            here = leg[-1]
+            for h in (d, 1.5 * d, 0.6 * d, 0.3 * d):
+                up = Pose(target.pos + (0.0, 0.0, h), tcp.quat)
+                for option in shifted_options(here, up):
+                    rise = cartesian_waypoints(here, option)
+                    rest = None if rise is None else polyline_valid(list(rise), valid, res)
+                    if rest is not None:
+                        return np.concatenate([*pieces, rest[1:]])
         return None
 
     def lift_pose(self, state: CellState, robot: int, q: np.ndarray) -> np.ndarray | None:

@@ -56,6 +56,9 @@ class ScheduleParams:
             its floor contact.
         lift_reach_m: outward distances (m) of the TCP tried when lifting a part clear of the
             chassis.
+        slide_out_m: farthest (m) the TCP slides a just-lifted part outward, at `unstick_m`
+            above the floor, when no lift rises clear of the chassis from where it was
+            grasped (the part lies partly under it).
         reorders: times (count) the inputs of an operation are brought in another order when
             one finds no path.
         raise_base_m: base offsets (m, along and across the arm) tried for a raised pose.
@@ -97,6 +100,7 @@ class ScheduleParams:
     near_end_m: float = 0.3
     unstick_m: float = 0.005
     lift_reach_m: tuple[float, ...] = (0.0, 0.02, 0.04, 0.07, 0.1)
+    slide_out_m: float = 0.3
     reorders: int = 4
     raise_base_m: tuple[float, ...] = (0.0, -0.05, 0.05, -0.1, 0.1, -0.15, 0.15)
     parallel: bool = True

@@ -95,13 +95,21 @@ class Scheduler:
         return CellState.initial(self.task, self.spots)
 
     def build(self, allocation: Allocation) -> ScheduleResult:
-        """Plan every event of `allocation`, then pack compatible moves in parallel."""
+        """Plan every event of `allocation`, then pack compatible moves in parallel. A move
+        without path ends the "moves" phase (saying so) before it propagates, so that the
+        progress shown while the grasps are planned again is not this phase's."""
         clock = time.perf_counter()
         self.cascade.attempts = 0
         state = self.initial_state()
         with Phase(LOG, "moves", len(allocation.events), "events") as phase:
             for e in allocation.events:
-                self.events.run(state, e)
+                try:
+                    self.events.run(state, e)
+                except MotionPlanningError as exc:
+                    phase.end(
+                        note=f"{len(state.stats)} moves planned, stopped: no path for '{exc.move}'"
+                    )
+                    raise
                 phase.advance(note=f"{len(state.stats)} moves planned")
         steps = state.steps
         if self.p.parallel and self.clearance is not None:
