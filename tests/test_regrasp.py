@@ -7,6 +7,7 @@ import pytest
 from assembly_cell.planners.grasp.csp import GraspProblem, Label
 from assembly_cell.planners.grasp.regrasp import (
     RegraspOutcome,
+    consistent_layers,
     endpoint_values,
     plan_regrasp,
     regrasp_endpoints,
@@ -129,3 +130,50 @@ def test_intermediate_values_can_be_narrowed():
     assert plan.handoffs[0].taker in only_2 and plan.handoffs[0].giver not in only_2
     with pytest.raises(InputError, match="out of range"):
         plan_regrasp([0], [7], LABELS, collides, q_any=[99])
+
+
+def test_a_long_chain_is_found_where_shorter_ones_are_proven_impossible_quickly():
+    """Grasps 0..11, eight values each, only consecutive grasps compatible: the shortest chain
+    from grasp 0 to grasp 11 has 11 hand-offs (10 intermediate, through grasps 1..10 in
+    order), and none of 1..10 hand-offs exists. Backtracking over these domains enumerates
+    8 values per hand-off before each proof; the consistent layers prove each in one pass."""
+    labels = [Label("a", g) for g in range(12) for _ in range(8)]
+    asked = set()
+
+    def collides(a, b):
+        asked.add((a, b))
+        return abs(labels[a].grasp - labels[b].grasp) != 1
+
+    start, goal = list(range(8)), list(range(88, 96))
+    plan = plan_regrasp(start, goal, labels, collides, max_steps=10, time_limit=30.0)
+    assert plan.solved and plan.intermediate_steps == 10
+    assert [labels[h.taker].grasp for h in plan.handoffs] == list(range(1, 12))
+    assert len(asked) == plan.collision_checks <= 96 * 95 // 2
+    short = plan_regrasp(start, goal, labels, collides, max_steps=9, time_limit=30.0)
+    assert short.outcome is RegraspOutcome.NO_SOLUTION
+
+
+def test_consistent_layers_keep_exactly_the_values_on_some_chain():
+    """Grasps 0..3 (values 0-1, 2-3, 4-5, 6-7); compatible grasps 0-1, 1-2 and 1-3, and value 2
+    (grasp 1) clashes with both values of grasp 2. From grasp 0 to grasp 2 with one
+    intermediate hand-off (0 -> 1, 1 -> 2): the first taker is either grasp-1 value (only the
+    label carries on), the second giver value 3 only. With two intermediate hand-offs there is
+    none: the middle hand-off's taker would need grasp 1 for the last one (only grasp 1 meets
+    grasp 2), and so would its giver."""
+    labels = [Label("a", g) for g in range(4) for _ in range(2)]
+
+    def collides(a, b):
+        ga, gb = labels[a].grasp, labels[b].grasp
+        return {a, b} in ({2, 4}, {2, 5}) or {ga, gb} not in ({0, 1}, {1, 2}, {1, 3})
+
+    memo = {}
+
+    def pair(a, b):
+        key = (min(a, b), max(a, b))
+        if key not in memo:
+            memo[key] = labels[a] == labels[b] or collides(*key)
+        return memo[key]
+
+    layers = consistent_layers([0, 1], [4, 5], range(8), labels, 1, pair)
+    assert layers == [([0, 1], [2, 3]), ([3], [4, 5])]
+    assert consistent_layers([0, 1], [4, 5], range(8), labels, 2, pair) is None

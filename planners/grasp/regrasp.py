@@ -5,7 +5,10 @@ one hand-off domain Q (value indices with labels). For steps = 0, 1, ..., max_st
 i has variables giver_i and taker_i with a collision constraint c(giver_i, taker_i); for
 i > 0 the transfer constraint t(taker_{i-1}, giver_i) (same part, same grasp) says the taker
 of one hand-off is the giver of the next; D(giver_0) = Q_initial, D(taker_last) = Q_goal, the
-rest Q. The CSP is solved by the complete backtracking search of `planners.search`. The values
+rest Q. The CSP is solved by the complete backtracking search of `planners.search`; with
+intermediate hand-offs, on the values that arc consistency along the chain keeps
+(`consistent_layers`: the CSP is a path, so this is exact, and a number of steps without any
+chain is proven in one pass over the pairs instead of an exponential enumeration). The values
 an intermediate robot may take can be narrowed to a subset of the domain (`q_any`), e.g. when
 Q_initial holds values no robot may hold alone.
 
@@ -21,7 +24,14 @@ import time
 from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass
 
-from assembly_cell.planners.grasp.csp import GraspCSP, GraspProblem, Label, Link, Variable
+from assembly_cell.planners.grasp.csp import (
+    DeadlineExceeded,
+    GraspCSP,
+    GraspProblem,
+    Label,
+    Link,
+    Variable,
+)
 from assembly_cell.planners.grasp.search import SearchOutcome, backtrack
 from assembly_cell.scenarios.errors import InputError
 
@@ -110,12 +120,22 @@ def plan_regrasp(
         return done(RegraspOutcome.NO_SOLUTION)
     all_parts = frozenset(lab.part for lab in labels)
     for steps in range(max_steps + 1):
+        if steps == 0:
+            layers = [(q_initial, q_goal)]
+        else:
+            try:
+                layers = consistent_layers(
+                    q_initial, q_goal, everything, labels, steps, pair_collides, deadline
+                )
+            except DeadlineExceeded:
+                return done(RegraspOutcome.TIMED_OUT)
+            if layers is None:
+                continue
         variables, value_sets, links = [], [], []
         for i in range(steps + 1):
             giver, taker = Variable(i, "giver"), Variable(i, "taker")
             variables += [giver, taker]
-            value_sets.append(q_initial if i == 0 else everything)
-            value_sets.append(q_goal if i == steps else everything)
+            value_sets += layers[i]
             if i > 0:
                 links.append(Link(giver, ((Variable(i - 1, "taker"), all_parts),)))
         csp = GraspCSP(
@@ -137,6 +157,56 @@ def plan_regrasp(
             ]
             return done(RegraspOutcome.SOLVED, chain)
     return done(RegraspOutcome.NO_SOLUTION)
+
+
+def consistent_layers(
+    q_initial: Sequence[int],
+    q_goal: Sequence[int],
+    everything: Sequence[int],
+    labels: Sequence[Label],
+    steps: int,
+    pair_collides: HandoffCollisionFn,
+    deadline: float | None = None,
+) -> list[tuple[list[int], list[int]]] | None:
+    """Per hand-off i of a chain of `steps` + 1: the giver and taker values that lie on some
+    chain, or None when no chain exists (DeadlineExceeded when `deadline` passes).
+
+    The chain CSP is a path (giver_i - taker_i by collision, taker_i - giver_i+1 by label), so
+    arc consistency forward then backward along it is exact: a value survives iff some chain
+    goes through it, with at most one pass over the pairs of each hand-off. Backtracking on
+    the full domains, with forward checking one variable ahead, instead enumerates the
+    combinations of the early hand-offs before it learns that the last taker is out of
+    reach: with a few hundred values and no chain of that length it does not finish."""
+
+    def check() -> None:
+        if deadline is not None and time.monotonic() > deadline:
+            raise DeadlineExceeded
+
+    givers: list[list[int]] = []
+    takers: list[list[int]] = []
+    giving = list(q_initial)
+    for i in range(steps + 1):
+        candidates = q_goal if i == steps else everything
+        reached = []
+        for b in candidates:
+            check()
+            if any(not pair_collides(a, b) for a in giving):
+                reached.append(b)
+        if not reached:
+            return None
+        givers.append(giving)
+        takers.append(reached)
+        held = {labels[b] for b in reached}
+        giving = [q for q in everything if labels[q] in held]
+    for i in range(steps, -1, -1):
+        if i < steps:
+            needed = {labels[a] for a in givers[i + 1]}
+            takers[i] = [b for b in takers[i] if labels[b] in needed]
+        check()
+        givers[i] = [a for a in givers[i] if any(not pair_collides(a, b) for b in takers[i])]
+        if not givers[i] or not takers[i]:
+            return None
+    return list(zip(givers, takers, strict=True))
 
 
 def regrasp_endpoints(
