@@ -12,10 +12,12 @@ models/parts/):
   touch, two pegs on the foot: fastener1 in the inner corner of the right side and the back
   (foot flat on the side, web on the back) and fastener2 below it in the same corner, just
   above the seat, both with their pegs pointing left into the frame. Then, in "chair":
-  fastener3 in the inner corner of the back and the left side (foot flat on the back's front
-  face, web on the left side, centre OPEN_FASTENER3_Z up), pegs pointing forward (+x);
-  fastener4 in the inner corner of the seat and the right side at the seat's front
-  (OPEN_FASTENER4_X), pegs up. In "chair-regrasp" and "simple-chair": fastener3 upright, flat
+  fastener3, a wide bracket (models/parts/wide_fastener.xml: the same web, a foot 95 mm wide
+  with its pegs 87 mm from the web's outer face), in the inner corner of the back and the
+  left side (foot flat on the back's front face, web on the left side, centre
+  OPEN_FASTENER3_Z up), pegs pointing forward (+x); fastener4 in the inner corner of the seat
+  and the right side at the seat's front (OPEN_FASTENER4_X), pegs up. In "chair-regrasp" and
+  "simple-chair": fastener3 (a plain bracket) upright, flat
   on the back's rear face by its left end, pegs pointing back; fastener4 in the inner corner of
   the seat and the left side, pegs up.
 
@@ -46,10 +48,22 @@ must first exhaust every plan without a regrasp, runs out of time.
 "chair" moves the two brackets of add_left out of those two conflicts: fastener3 is reached
 from the front, horizontally, so the back's robot keeps the space behind the frame; fastener4
 sits in the near corner of the low right side, where its robot reaches it without leaning over
-the frame (20 configurations). With the earlier, narrower wrist model a zero-regrasp plan held
-the frame by the back's peg all the way (fastener4's robot still crowds out the seat's); with
-the real wrist fastener3 must be regrasped (below). Without fastener4 (simple-chair) the
-seat's robot can carry the frame on: a plan without regrasps exists too.
+the frame. fastener4's robot still crowds out the seat's, so every plan without regrasps holds
+the frame by the back's peg from the first operation to the last. fastener3 is the wide
+bracket because the real wrist (98.7 mm wide along its pitch axis, models/youbot/README.md)
+and forearm reaching into that corner meet the left side when the pegs stand 52 mm from it:
+with the plain bracket fastener3 keeps none of its floor-pick grasps into add_left and the
+chair needs two regrasps.
+
+Why the plan without regrasps is rare (tests/test_chair.py counts it): fastener3's and
+fastener4's robots both stand in front of the frame, and their configurations collide in all
+but 102 of the 77 x 58 pairs in which both keep a floor-pick grasp; those 102 pairs all hold
+fastener4 by one grasp (grasp 11, 6 of its 110 configurations at add_left) and fastener3 by
+two of its seven floor-pick grasps. Of the last operation's 1.05e9 assignments, 916,656
+(0.09%) are collision-free and keep every input's grasp. Pegs 8 mm further from the web (95
+mm) or fastener4 1 cm further back (OPEN_FASTENER4_X 0.052) leave none.
+Without fastener4 (simple-chair) the seat's robot can carry the frame on: a plan without
+regrasps exists too.
 
 "chair" and "chair-regrasp": 8 parts, 11 operations, team 5; "simple-chair" is chair-regrasp
 without fastener4: 7 parts, 10 operations, the last with 3 robots, team 4. Parts lie on their
@@ -63,10 +77,6 @@ most of the frame's configurations at the seat operation were beyond the planner
 445), so simple-chair needed a regrasp, and chair's last operation had no assignment within
 95%. In 40 kg/m^3 XPS the whole chair weighs 0.14 kg, the right frame 0.063 kg, and its holds
 need a median 79% of the most loaded joint's effort.
-
-With the real wrist (98.7 mm wide along its pitch axis, models/youbot/README.md) fastener3 keeps
-none of its floor-pick grasps into add_left, so "chair" needs two regrasps (the exact planner
-proves it); "simple-chair" keeps its plan without regrasps.
 """
 
 from __future__ import annotations
@@ -94,7 +104,7 @@ FASTENER1_Z = 0.14
 FASTENER2_AT = (-0.06, 0.045)
 FASTENER3_AT = (0.08, 0.07)
 FASTENER4_X = -0.02
-OPEN_FASTENER3_Z = 0.13
+OPEN_FASTENER3_Z = 0.10
 OPEN_FASTENER4_X = 0.062
 
 _RIGHT = rpy_to_quat(math.pi / 2, 0.0, 0.0)
@@ -153,6 +163,7 @@ def chair_task(fasteners: int = 4, regrasp: bool = False) -> Task:
     seat = load_part_kind("chair_seat")
     back = load_part_kind("chair_back")
     fastener = load_part_kind("fastener")
+    wide = load_part_kind("wide_fastener")
     t_side = float(side.geoms[0].size[2])
     seat_half = float(seat.geoms[0].size[0])
     side_y = seat_half + GAP + t_side
@@ -176,8 +187,12 @@ def chair_task(fasteners: int = 4, regrasp: bool = False) -> Task:
     keepout.append(around(*HANDOFF.pos[:2], 0.7, 0.7))
     slots = floor_slots(len(names), CELL, keepout)
     kinds = {"seat": seat, "back": back, "right_side": side, "left_side": side}
+    if open_layout:
+        kinds["fastener3"] = wide
     parts = tuple(
-        kinds.get(name, fastener).make(name, x, y, grasp_spacing=0.04 if name in kinds else 0.03)
+        kinds.get(name, fastener).make(
+            name, x, y, grasp_spacing=0.03 if name.startswith("fastener") else 0.04
+        )
         for name, (x, y) in zip(names, slots, strict=True)
     )
 

@@ -1,6 +1,5 @@
-"""The chairs' last operation: why a plan without regrasps exists in simple-chair but not in
-chair-regrasp or (with the real wrist) chair, from the geometry and from a complete search of
-add_left."""
+"""The chairs' last operation: why a plan without regrasps exists in simple-chair and (rarely) in
+chair but not in chair-regrasp, from the geometry and from a complete search of add_left."""
 
 import itertools
 import math
@@ -132,18 +131,22 @@ def test_no_plan_without_regrasps_in_chair_regrasp(built):
     assert found is not None and {v.assembly for v in found} == set(three.operations[-1].inputs)
 
 
-def test_chair_regrasps_fastener3_with_the_real_wrist(built):
-    """fastener3 reaches add_left horizontally from the front; beside the left side only two
-    of its grasps (40 and 41, not its pegs) leave room for the real wrist (98.7 mm across), and
-    neither is one it can be picked from the floor with: no plan of chair is without regrasps
-    (the exact planner's bound is 2)."""
-    task, _, domains = built["chair"]
+def test_chair_keeps_the_wide_fastener3s_floor_grasps(built):
+    """fastener3 (the wide bracket) reaches add_left horizontally from the front; with its pegs
+    87 mm from the left side 7 of its floor-pick grasps (peg end-on, 77 configurations) are
+    usable there, beside 6 configurations of grasps it cannot be picked from the floor with."""
+    task, checker, domains = built["chair"]
     k = len(task.sequence) - 1
+    assert task.part("fastener3").geoms[2].part_T_geom.pos.tolist() == [0.045, -0.057, 0.031]
     at_add_left = domains[Variable(k, "fastener3")]
-    assert {lab.grasp for lab in at_add_left.labels} == {40, 41}
-    assert carried(task, domains, k, "fastener3") == set()
-    for a in ("seat_frame", "left_side", "fastener4"):
-        assert carried(task, domains, k, a), a
+    kept = carried(task, domains, k, "fastener3")
+    assert len(at_add_left) == 83
+    assert sorted({lab.grasp for lab in kept}) == [41, 43, 44, 45, 46, 47, 48]
+    assert sum(lab in kept for lab in at_add_left.labels) == 77
+    found = zero_regrasp_assignment(task, checker, domains)
+    assert found is not None and {v.assembly for v in found} == set(task.operations[-1].inputs)
+    frame = next(v for v in found if v.assembly == "seat_frame")
+    assert domains[frame].labels[found[frame]].part == "back"
 
 
 def zero_regrasp_counts(task, checker, domains) -> tuple[int, int, int, dict[str, int]]:
@@ -180,15 +183,29 @@ def zero_regrasp_counts(task, checker, domains) -> tuple[int, int, int, dict[str
 
 
 def test_zero_regrasp_assignments_of_the_last_operation_counted(built):
-    """How common plans without regrasps are at add_left (the measurement behind
-    docs/results-table1.md, made with the earlier, narrower model: 6711316 of 11089640
-    carried assignments): none now, since fastener3 carries no grasp into it; all assignments
-    417 x 275 x 15 x 110 (the four domains' sizes)."""
+    """How rare plans without regrasps are at add_left: of the 417 x 275 x 83 x 110 assignments
+    (the four domains' sizes) 100 x 122 x 77 x 58 keep every input's floor-pick grasp (the
+    carried values) and 916,656 of those are collision-free (1.7% of them, 0.09% of all), every
+    one holding the frame by the back's peg: fastener3's and fastener4's robots, both in
+    front of the frame, collide in all but 102 of their 77 x 58 carried pairs, all of which hold
+    fastener4 by its grasp 11 (6 configurations) and fastener3 by grasp 41 (8 of its 9
+    configurations x 6) or 45 (9 of 10 x 6); fastener4's robot excludes every seat-held frame."""
     task, checker, domains = built["chair"]
     inputs = task.sequence[-1].inputs
     assert inputs == ("seat_frame", "left_side", "fastener3", "fastener4")
     k = len(task.sequence) - 1
-    assert [len(domains[Variable(k, a)]) for a in inputs] == [417, 275, 15, 110]
+    assert [len(domains[Variable(k, a)]) for a in inputs] == [417, 275, 83, 110]
     found, carried_total, everything, by_part = zero_regrasp_counts(task, checker, domains)
-    assert (found, carried_total, everything) == (0, 0, 417 * 275 * 15 * 110)
-    assert not any(by_part.values())
+    assert carried_total == 100 * 122 * 77 * 58
+    assert everything == 417 * 275 * 83 * 110
+    assert found == 916_656 and by_part == {"back": 916_656, "seat": 0}
+    d3, d4 = domains[Variable(k, "fastener3")], domains[Variable(k, "fastener4")]
+    keep3, keep4 = carried(task, domains, k, "fastener3"), carried(task, domains, k, "fastener4")
+    pairs: dict[tuple[int, int], int] = {}
+    for i, j in itertools.product(range(len(d3)), range(len(d4))):
+        both_kept = d3.labels[i] in keep3 and d4.labels[j] in keep4
+        if both_kept and not checker.robots_collide(d3.configs[i], d4.configs[j]):
+            key = (d3.labels[i].grasp, d4.labels[j].grasp)
+            pairs[key] = pairs.get(key, 0) + 1
+    assert pairs == {(41, 11): 48, (45, 11): 54}
+    assert sum(lab.grasp == 11 for lab in d4.labels) == 6

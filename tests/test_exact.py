@@ -196,7 +196,7 @@ def chairs(domain_cache):
 
 
 @pytest.mark.parametrize(
-    ("name", "minimum"), [("simple-chair", 0), ("chair", 2), ("chair-regrasp", 1)]
+    ("name", "minimum"), [("simple-chair", 0), ("chair", 0), ("chair-regrasp", 1)]
 )
 def test_chair_tasks_proven_and_verified(chairs, name, minimum):
     task, checker, cache = chairs[name]
