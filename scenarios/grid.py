@@ -29,7 +29,7 @@ from assembly_cell.scenarios.task import Operation, Task
 GAP = 0.001
 HEIGHT = 0.16
 MAX_SIZE = 10
-_YAW = {(0, 0): 0.0, (1, 0): -math.pi / 2, (0, 1): math.pi / 2, (1, 1): 0.0}
+_YAW = {(0, 0): 0.0, (1, 0): -math.pi / 2, (0, 1): math.pi / 2, (1, 1): math.pi / 2}
 
 
 def plate_name(i: int, j: int, u: int, v: int) -> str:
@@ -39,7 +39,7 @@ def plate_name(i: int, j: int, u: int, v: int) -> str:
 def grid_task(n: int) -> Task:
     if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_SIZE:
         raise InputError(f"grids are 1x1 to {MAX_SIZE}x{MAX_SIZE}, got {n!r}")
-    plate = load_part_kind("square_plate")
+    plate = load_part_kind("grid_plate")
     pitch = 2 * float(plate.geoms[0].size[0]) + GAP
     cells = [(i, j) for j in range(n) for i in range(n)]
     goal = {}

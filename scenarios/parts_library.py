@@ -17,7 +17,7 @@ from assembly_cell.scenarios.geometry import geom_volume, part_lowest_z
 from assembly_cell.scenarios.poses import Pose, axis_angle_quat
 from assembly_cell.scenarios.task import Geom, Part
 
-PART_KINDS = ("chair_side", "chair_seat", "chair_back", "fastener", "square_plate")
+PART_KINDS = ("chair_side", "chair_seat", "chair_back", "fastener", "square_plate", "grid_plate")
 
 
 @dataclass(frozen=True)

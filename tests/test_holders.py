@@ -68,8 +68,9 @@ def test_one_holder_is_the_wrist_check_of_the_grasps():
     task = builtin_task("grid-2x2")
     op = task.sequence[-1]
     assembly = op.inputs[0]
-    labels = grasp_labels(task, assembly)[:40]
+    labels = grasp_labels(task, assembly)[::16]  # 57 of its 912 grasps, 52 of them stable
     alone = stable_alone(task, assembly, labels, op.world_T_goal, 1.0)
+    assert (len(labels), int(alone.sum())) == (57, 52)
     for lab, ok in zip(labels, alone, strict=True):
         grasp = task_grasps(task, lab.part)[lab.grasp]
         torque = grasp_torque(task, assembly, lab.part, grasp, op.world_T_goal)

@@ -1,5 +1,5 @@
 <mujoco model="square_plate">
-  <!-- Square plate of stairs and grids: 150 x 150 x 12 mm foam board (100 kg/m^3), peg off-centre toward one corner. -->
+  <!-- Square plate of the stairs: 150 x 150 x 12 mm foam board (100 kg/m^3), peg off-centre toward one corner. -->
   <!-- Part frame at the plate centre; the grasping peg (16 mm diameter, 50 mm long) stands on
        the +z face, so the part lies on its -z face with the peg up, to be picked from above.
        Uniform density (kg/m^3) on every geom: scenarios.parts_library derives mass and centre

@@ -213,6 +213,13 @@ def plan_holder_swap(
     checks = 0
     memo: dict[tuple[int, int], bool] = {}
     dead: set[tuple[int, int, frozenset[int]]] = set()
+    holds: dict[frozenset[int], bool] = {}
+
+    def holding(members: frozenset[int]) -> bool:
+        """can_hold, asked once per set (the search meets the same sets again)."""
+        if members not in holds:
+            holds[members] = bool(can_hold(members))
+        return holds[members]
 
     def clash(a: int, b: int) -> bool:
         nonlocal checks
@@ -228,7 +235,7 @@ def plan_holder_swap(
             return trail
         for r in rest:
             after = holders - {r}
-            if can_hold(after):
+            if holding(after):
                 out = release_rest(after, stay, [*trail, after])
                 if out is not None:
                     return out
@@ -251,11 +258,11 @@ def plan_holder_swap(
             options += [(t, False) for t in clear(spares, holders)]
         for t, goal in options:
             grasped = holders | {t}
-            if not can_hold(grasped):
+            if not holding(grasped):
                 continue
             for giver in sorted(holders - stay):
                 after = grasped - {giver}
-                if can_hold(after):
+                if holding(after):
                     found = search(
                         g + goal,
                         used + (not goal),
@@ -269,7 +276,7 @@ def plan_holder_swap(
                         return found
         for r in sorted(holders - stay):
             after = holders - {r}
-            if after and can_hold(after):
+            if after and holding(after):
                 found = search(g, used, after, stay, (*leaving, r), steps, [*trail, after])
                 if found is not None:
                     return found
@@ -277,7 +284,7 @@ def plan_holder_swap(
         return None
 
     found = None
-    if initial and can_hold(initial):
+    if initial and holding(initial):
         found = search(0, 0, initial, kept, (), [], [initial])
     elapsed = time.monotonic() - start
     if found is None:

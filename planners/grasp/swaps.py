@@ -18,6 +18,7 @@ from assembly_cell.planners.grasp.domains import (
     DEFAULT_PARAMS,
     DomainCache,
     DomainParams,
+    clear_of_lying_parts,
     shuffled,
 )
 from assembly_cell.planners.grasp.holders import MAX_HOLDERS, holders_can_hold
@@ -43,6 +44,8 @@ def holder_numbers(variables) -> dict[tuple[int, str], int]:
     return out
 
 
+SAME_POSE_TOLERANCE = 1e-9
+"""Two operation poses closer than this (m, rad) are the same site."""
 HOLDER_RETRY_S = 60.0
 """Seconds the search for an operation's collision-free assignment may take when the planner
 looks for the operations that need another holder."""
@@ -111,8 +114,14 @@ def plan_swap(
         Holding(lab, q) for lab, q in zip(domain.labels, domain.configs, strict=True)
     ]
     n = len(team)
+    own = _latter_takers(task, checker, csp, grasp_plan, values, group, former, latter)
     kept = [i for i, h in enumerate(team) if h.label in kept_labels]
-    takers = [[n + q for q, lab in enumerate(domain.labels) if lab == g] for g in wanted]
+    takers = [
+        [len(holdings_) + k for k, h in enumerate(own) if h.label == g]
+        + [n + q for q, lab in enumerate(domain.labels) if lab == g]
+        for g in wanted
+    ]
+    holdings_ += own
 
     def can_hold(members: frozenset[int]) -> bool:
         hs = [holdings_[i] for i in sorted(members)]
@@ -153,6 +162,22 @@ def plan_swap(
             steps[next(regrasped)] = tuple(segment)
             segment = []
     return swap, steps, frame
+
+
+def _latter_takers(task, checker, csp, grasp_plan, values, group, former, latter) -> list:
+    """The latter operation's own planned holders of the regrasped links, as takers at the
+    former's site, when both operations hold the assembly at the same world pose (the grids):
+    each was checked against the latter's whole output there, of which the former's output is
+    a part, so only the parts still lying on the floor are left to check."""
+    there, here = task.sequence[former].world_T_goal, task.sequence[latter].world_T_goal
+    if max(there.distance(here)) > SAME_POSE_TOLERANCE:
+        return []
+    mine = [values[csp.links[g].target] for g in group if g not in grasp_plan.transfers]
+    if not mine:
+        return []
+    assembly = task.sequence[former].output
+    clear = clear_of_lying_parts(task, assembly, np.array([h.config for h in mine]), checker)
+    return [h for h, ok in zip(mine, clear, strict=True) if ok]
 
 
 def swap_problems(task, checker, team, former: int, steps, limit: float) -> list[str]:
