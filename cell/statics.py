@@ -38,6 +38,7 @@ class ArmStatics:
             raise InputError(f"{robot_xml}: every arm joint needs an actuatorfrcrange (effort)")
         self.gripper = self.m.body(GRIPPER_BODY).id
         self.jacp = np.zeros((3, self.m.nv))
+        self.jacr = np.zeros((3, self.m.nv))
         self.bias = np.zeros(self.m.nv)
         self._qpos_at = _as_slice(self.qadr) or self.qadr
         self._arm_at = _as_slice(self.arm) or self.arm
@@ -83,6 +84,25 @@ class ArmStatics:
         out = np.empty((len(qs), len(self.arm)))
         for i, q in enumerate(qs):
             out[i] = self._static(q, weight, com)
+        return np.abs(out) / self.effort
+
+    def wrench_loads(self, qs, forces, moments, points) -> np.ndarray:
+        """|torque| / effort (N, 5) of N configurations (N, 8), configuration i holding a load
+        by applying force forces[i] (N) at points[i] and moment moments[i] (N m), world frame:
+        one holder's share of an assembly held by several. The load pushes back on the
+        gripper, so the joints supply the links' gravity torques plus J^T (force, moment)."""
+        qs = np.asarray(qs, dtype=float).reshape(-1, CONFIG_DIM)
+        forces = np.asarray(forces, dtype=float).reshape(-1, 3)
+        moments = np.asarray(moments, dtype=float).reshape(-1, 3)
+        points = np.asarray(points, dtype=float).reshape(-1, 3)
+        out = np.empty((len(qs), len(self.arm)))
+        m, d = self.m, self.d
+        for i, q in enumerate(qs):
+            tau = self._static(q, None, None)
+            mujoco.mj_jac(m, d, self.jacp, self.jacr, points[i], self.gripper)
+            out[i] = (
+                tau + self.jacp[:, self.arm].T @ forces[i] + self.jacr[:, self.arm].T @ moments[i]
+            )
         return np.abs(out) / self.effort
 
 

@@ -1,19 +1,29 @@
 """Grid-NxN (paper section 6.2, Fig. 9): an N x N grid of cells, each a 2 x 2 block of plates.
 
-Construction: cell (i, j) is a block of four square plates (150 mm, 1 mm gaps, pitch 0.151 m),
+Construction: cell (i, j) is a block of four square plates (220 mm, 1 mm gaps, pitch 0.221 m),
 so the finished grid is a flat 2N x 2N sheet. Cells are added in raster order (i fastest): the
 first operation joins the four plates of cell (0, 0) (4 robots); every later operation brings the
-structure so far plus the four plates of the next cell (5 robots). Parts 4N^2, assembly
-operations N^2, sequence 5N^2 operations, links 5N^2 - 1 (4N^2 initial-grasp links plus N^2 - 1
-structure links): Grid-2x2 16 parts / 20 operations / 19 links, Grid-3x3 36 / 45 / 44,
-Grid-4x4 64 / 80 / 79. Team 6.
+structure so far plus the four plates of the next cell (5 robots, 6 where the structure needs
+two holders). Parts 4N^2, assembly operations N^2, sequence 5N^2 operations, links 5N^2 - 1
+(4N^2 initial-grasp links plus N^2 - 1 structure links): Grid-2x2 16 parts / 20 operations /
+19 links, Grid-3x3 36 / 45 / 44, Grid-4x4 64 / 80 / 79. Team 6: the five robots of a cell's
+operation plus the second holder that the larger partial grids need (docs/holders.md).
+
+The plates are the grids' own `grid_plate`, not the stairs' 150 mm `square_plate`: around the
+cell that is added next to two earlier ones only two sides of the block are free, and four
+YouBots (0.57 x 0.36 m chassis, each facing the edge or peg it holds) must stand there beside
+the structure's holder. With 150 mm plates no assignment of the last cell of Grid-2x2 is
+collision-free (their bases collide); from about 220 mm on there is room. The plates are foam
+board of 25 kg/m^3 (15 g each), so that one gripper holds the smaller partial grids (all of
+Grid-2x2's) and two the larger ones within the real wrist and arm efforts.
 
 The sheet is held horizontal with pegs up at 0.16 m (the same world pose for every operation, the
 cells added at successive places). A cell's plates on the sheet's free border are held by their
 outer edges with side grasps; the block's inner-corner plate (0, 0), walled in by the two
-neighbour cells, has its peg turned toward the block centre, 0.19 m from the free border, where a
-robot reaches it from above (TCP 0.20 m); the other plates turn their pegs to their outer corners
-to leave it room.
+neighbour cells, has its peg turned toward the block centre, where a robot reaches it with a
+horizontal approach over the block's other plates; (1, 0) and (0, 1) turn their pegs to their
+outer corners and (1, 1) to its corner beside (0, 1), so that no other peg stands on the
+block's diagonal, in the way of that approach.
 """
 
 from __future__ import annotations

@@ -4,7 +4,8 @@ Per task: one exact run (the minimum does not depend on the seed; its time may) 
 proven minimum, or the bound it reached within the time limit, and the time to prove it; N
 anytime runs (seeds 0..N-1, the paper's patience) give the regrasps at 15 s, at 60 s and at
 their end. Only grasp planning is timed (domains are cached and built before the clock
-starts); hand-offs (Algorithm 2) do not change the count and are not planned. Runs go through
+starts, with the holders `plan` adds where an operation has no assignment); hand-offs
+(Algorithm 2) do not change the count and are not planned. Runs go through
 `scripts.sweep.run_sweep`: resumable (`<out_dir>/optimality-runs.jsonl`), `jobs` worker
 processes or a Dask cluster.
 """
@@ -73,6 +74,7 @@ def grasp_run(spec: RunSpec) -> dict[str, Any]:
     from assembly_cell.planners.grasp.domains import DomainCache, DomainParams, shuffled
     from assembly_cell.planners.grasp.exact import exact
     from assembly_cell.planners.grasp.planning import build_problem
+    from assembly_cell.planners.grasp.swaps import more_holders
     from assembly_cell.scenarios.builtin import builtin_task
 
     task = builtin_task(spec.task)
@@ -81,9 +83,17 @@ def grasp_run(spec: RunSpec) -> dict[str, Any]:
     params = DomainParams(
         **({} if spec.torque_limit is None else {"torque_limit": spec.torque_limit})
     )
-    domains = shuffled(DomainCache().domains(task, checker, params), spec.seed)
+    cache = DomainCache()
+    domains = shuffled(cache.domains(task, checker, params), spec.seed)
+    limits = (params.torque_limit, params.effort_fraction)
+    while True:  # the holders `plan` adds where an operation has no assignment (holders.md)
+        probe = build_problem(task, domains, checker, *limits)
+        more = more_holders(task, checker, probe, domains, cache, params, spec.seed)
+        if more is None:
+            break
+        domains = more
     domains_s = time.perf_counter() - t0
-    problem = build_problem(task, domains, checker, params.torque_limit)
+    problem = build_problem(task, domains, checker, *limits)  # a fresh memo for the clock
     if spec.planner == "exact":
         plan = exact(problem, time_limit=spec.time_limit, seed=spec.seed)
         extra = {

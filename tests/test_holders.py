@@ -6,17 +6,19 @@ import numpy as np
 import pytest
 
 from assembly_cell.cell.collision import CollisionChecker
-from assembly_cell.cell.world import World
+from assembly_cell.cell.world import World, home_configuration
 from assembly_cell.planners.grasp.config import PlanningConfig
 from assembly_cell.planners.grasp.csp import GraspCSP, Label, Variable
 from assembly_cell.planners.grasp.domains import DomainParams, holder_counts
 from assembly_cell.planners.grasp.holders import (
     LOAD_SHARE_LENGTH,
+    arm_loads,
     grasp_labels,
     holders_can_hold,
     load_shares,
     share_wrenches,
     stable_alone,
+    tcp_points,
 )
 from assembly_cell.planners.grasp.plan_file import load_plan, save_plan
 from assembly_cell.planners.grasp.planning import plan_task, verify_plan
@@ -80,6 +82,30 @@ def test_one_holder_is_the_wrist_check_of_the_grasps():
         assert holders_can_hold(task, assembly, [lab], op.world_T_goal) == ok
     assert not holders_can_hold(task, assembly, [labels[0], labels[0]], op.world_T_goal)
     assert not alone.all() and alone.any()
+
+
+def test_two_holders_arms_carry_their_own_shares():
+    """The arm check of two holders: each arm under its share (load_shares at its TCP), so
+    the pair holds exactly when the larger of the two arms' joint loads is within the
+    effort fraction; without a fraction only the wrists are checked."""
+    task = builtin_task("grid-2x2")
+    op = task.sequence[-1]
+    assembly = op.inputs[0]
+    labels = grasp_labels(task, assembly)
+    pose = op.world_T_goal
+    pair = next(
+        (labels[0], b) for b in labels[1:] if holders_can_hold(task, assembly, (labels[0], b), pose)
+    )
+    qs = np.stack([home_configuration(), home_configuration()])
+    shares = load_shares(task, assembly, pair, pose)
+    loads = arm_loads(
+        qs, [s.force for s in shares], [s.moment for s in shares], tcp_points(task, pair, pose)
+    )
+    worst = float(loads.max())
+    assert loads.shape == (2, 5) and worst > 0.0
+    assert holders_can_hold(task, assembly, pair, pose, qs, 1.0, worst + 1e-9)
+    assert not holders_can_hold(task, assembly, pair, pose, qs, 1.0, worst - 1e-9)
+    assert holders_can_hold(task, assembly, pair, pose, qs, 1.0, None)
 
 
 def test_an_input_with_two_holders_gets_two_variables_and_two_links():

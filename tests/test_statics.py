@@ -71,3 +71,25 @@ def test_loads_of_a_batch_are_each_load(arm):
         for q, row in zip(qs, rows, strict=True):
             np.testing.assert_array_equal(row, arm.load(q, kg, com))
     assert arm.loads(np.zeros((0, 8)), 0.2, com).shape == (0, 5)
+
+
+def test_a_share_at_the_tcp_is_the_weight_at_its_centre(arm):
+    """One holder's share of a 0.3 kg load centred 0.2 m beside its TCP p: the force m g up
+    at p and the moment -(p - c) x f, the wrench that moves the weight from c to p; as
+    wrench_loads it is, to 1e-9, what `load` says of the weight at c. Halving the force and
+    the moment halves the load's part of every joint's torque."""
+    rng = np.random.default_rng(5)
+    lo = np.array([-1.0, -1.0, -3.0, 0.0101, 0.0101, -5.0266, 0.0221, 0.1106])
+    hi = np.array([1.0, 1.0, 3.0, 5.8401, 2.6180, -0.0157, 3.4292, 5.6416])
+    qs = rng.uniform(lo, hi, size=(6, 8))
+    for q in qs:
+        arm.torques(q)
+        p = arm.d.xpos[arm.gripper].copy()
+        c = p + np.array([0.2, 0.0, 0.0])
+        f = np.array([0.0, 0.0, 0.3 * 9.81])
+        mom = -np.cross(p - c, f)
+        whole = arm.wrench_loads(q[None], f[None], mom[None], p[None])[0]
+        np.testing.assert_allclose(whole, arm.load(q, 0.3, c), atol=1e-9)
+        bare, loaded = arm.torques(q), arm.torques(q, 0.3, c)
+        half = arm.wrench_loads(q[None], f[None] / 2, mom[None] / 2, p[None])[0]
+        np.testing.assert_allclose(half, np.abs(bare + (loaded - bare) / 2) / EFFORTS, atol=1e-9)

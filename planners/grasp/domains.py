@@ -5,14 +5,17 @@ every grasp of every part of the assembly, several base placements per grasp thr
 analytic IK, kept only if stable: the assembly's weight torque about the grasp within the
 gripper torque limit, a domain parameter, alone or, for an assembly that no single grasp
 holds, with some partner grasp (planners.grasp.holders); and the static torques of all five arm
-joints, the arm's own links plus the whole held assembly (conservatively, even when a partner
-shares it), within `effort_fraction` of the joints' efforts, as cell.statics computes them on
-the robot model. Kept values are within the cell, free of self-collision, of the floor and of
-the operation's whole output assembly at the operation pose (the grasped part's contact with
-the fingers excepted). A hand-off domain also leaves out the values that stand on a part still
-lying on the floor (every part outside the assembly, at its initial pose). Domains are
-deterministic for the parameters, cached on disk keyed by the task's content and those
-parameters, and shuffled per run by the run's seed, as in the paper's experiments.
+joints, the arm's own links plus the held assembly, within `effort_fraction` of the joints'
+efforts, as cell.statics computes them on the robot model: one holder carries the whole
+weight at the centre of mass; each of k holders is pre-filtered with an equal share, 1/k of
+the weight at its TCP, and the pair's actual shares are checked by the joint stability
+constraint of the CSP (`holders.holders_can_hold`). Kept values are within the cell, free
+of self-collision, of the floor and of the operation's whole output assembly at the operation
+pose (the grasped part's contact with the fingers excepted). A hand-off domain also leaves
+out the values that stand on a part still lying on the floor (every part outside the
+assembly, at its initial pose). Domains are deterministic for the parameters, cached on disk
+keyed by the task's content and those parameters, and shuffled per run by the run's seed, as
+in the paper's experiments.
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ from assembly_cell.planners.grasp import holders as holders_module
 from assembly_cell.planners.grasp.csp import Label, Variable
 from assembly_cell.planners.grasp.holders import (
     MAX_HOLDERS,
+    arm_statics,
     fewest_holders,
     grasp_labels,
     stable_alone,
@@ -254,6 +258,7 @@ def holding_configurations(
                 continue
             stats["base_samples"] += params.base_samples
             reachable.append((gi, world_T_parts[part] @ grasp.part_T_tcp))
+        tcp_point = {gi: tcp.pos for gi, tcp in reachable}
         rngs = [_variable_rng(params, *rng_key, part, gi) for gi, _ in reachable]
         found = grasp_configurations_batch([tcp for _, tcp in reachable], params.base_samples, rngs)
         for (gi, _), qs in zip(reachable, found, strict=True):
@@ -263,7 +268,11 @@ def holding_configurations(
             inside = ~np.any(np.abs(qs[:, :2]) > half, axis=1)
             stats["outside_cell"] += int(np.count_nonzero(~inside))
             qs = qs[inside]
-            held = arm.loads(qs, stats["mass_kg"], world_com).max(axis=1) <= params.effort_fraction
+            if holders == 1:
+                loads = arm.loads(qs, stats["mass_kg"], world_com)
+            else:
+                loads = arm.loads(qs, stats["mass_kg"] / holders, tcp_point[gi])
+            held = loads.max(axis=1) <= params.effort_fraction
             stats["overloaded"] += int(np.count_nonzero(~held))
             qs = qs[held]
             hits = _collisions(checker, qs, world_T_parts, part)
@@ -381,14 +390,9 @@ HANDOFF_FLOOR_CLEARANCE = 0.03
 """An assembly held for a hand-off keeps this much room (m) under its lowest point."""
 
 
-_ARM_STATICS: list[ArmStatics] = []
-
-
 def _arm_statics() -> ArmStatics:
-    """One static-torque model of the robot per process (built on first use)."""
-    if not _ARM_STATICS:
-        _ARM_STATICS.append(ArmStatics())
-    return _ARM_STATICS[0]
+    """One static-torque model of the robot per process (shared with the holders' check)."""
+    return arm_statics()
 
 
 def _variable_rng(params: DomainParams, *key) -> np.random.Generator:

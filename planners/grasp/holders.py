@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from assembly_cell.cell.statics import ArmStatics
 from assembly_cell.planners.grasp.csp import Label
 from assembly_cell.scenarios.geometry import GRAVITY, assembly_mass_com
 from assembly_cell.scenarios.grasps import GRIPPER_TORQUE_LIMIT, task_grasps
@@ -49,6 +50,7 @@ MIN_HOLDER_SPACING = 0.05
 """Two holders' TCPs at least this far apart (m): closer, their grippers would overlap."""
 PARTNER_CANDIDATES = 64
 """Partners tried per grasp when filtering a two-holder domain (the most promising first)."""
+_ARM_STATICS: list[ArmStatics] = []
 
 
 @dataclass(frozen=True)
@@ -154,19 +156,39 @@ def holders_can_hold(
     world_T_goal: Pose,
     configs: Sequence[np.ndarray] | None = None,
     torque_limit: float = GRIPPER_TORQUE_LIMIT,
+    effort_fraction: float | None = None,
 ) -> bool:
     """Whether robots at grasps `labels` (at `configs`, when known) can together hold the
-    assembly at `world_T_goal`: distinct grasps, every share's moment within `torque_limit`.
+    assembly at `world_T_goal`: distinct grasps, every share's moment within `torque_limit`,
+    and, with `effort_fraction` and the configurations of two or more holders, every holder's
+    arm joints within that fraction of their efforts under its own share (`arm_loads`; one
+    holder's arm is checked with the whole weight when its domain is built).
 
-    The one stability decision of the planners; `configs` is for a model that loads the arms'
-    joints (the wrist check does not need them)."""
+    The one stability decision of the planners."""
     if not labels or len(set(labels)) != len(labels):
         return False
     mass, com = world_com(task, assembly, world_T_goal)
-    _, moments = _shares_batch(
-        tcp_points(task, labels, world_T_goal)[None], com, mass * GRAVITY, LOAD_SHARE_LENGTH
-    )
-    return bool(_decide(moments, torque_limit)[0])
+    points = tcp_points(task, labels, world_T_goal)
+    forces, moments = _shares_batch(points[None], com, mass * GRAVITY, LOAD_SHARE_LENGTH)
+    if not _decide(moments, torque_limit)[0]:
+        return False
+    if effort_fraction is None or configs is None or len(labels) < 2:
+        return True
+    loads = arm_loads(configs, forces[0], moments[0], points)
+    return bool(loads.max() <= effort_fraction)
+
+
+def arm_loads(configs, forces, moments, points) -> np.ndarray:
+    """(k, 5) |torque| / effort of the arm joints of k holders at `configs`, holder i applying
+    its share (forces[i], moments[i]) at its TCP points[i] (cell.statics)."""
+    return arm_statics().wrench_loads(configs, forces, moments, points)
+
+
+def arm_statics() -> ArmStatics:
+    """One static-torque model of the robot per process (built on first use)."""
+    if not _ARM_STATICS:
+        _ARM_STATICS.append(ArmStatics())
+    return _ARM_STATICS[0]
 
 
 def stable_alone(

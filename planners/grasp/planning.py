@@ -101,13 +101,15 @@ def build_problem(
     domains: Mapping[Variable, Domain],
     checker,
     torque_limit: float = DEFAULT_PARAMS.torque_limit,
+    effort_fraction: float = DEFAULT_PARAMS.effort_fraction,
 ) -> GraspProblem:
     """The CSP of the task sequence with MuJoCo collision constraints (memoised, counted).
 
     Two holders of one input (docs/holders.md) also conflict when their grasps are equal or
     cannot hold the input together (`holders_can_hold` at the operation pose, within
-    `torque_limit` N m): with at most two holders the joint stability is this binary
-    constraint, asked before the MuJoCo query."""
+    `torque_limit` N m at the wrists and `effort_fraction` of every arm joint's effort under
+    its share): with at most two holders the joint stability is this binary constraint,
+    asked before the MuJoCo query."""
     for v, d in domains.items():
         if len(d) == 0:
             raise InfeasibleError(d.stats.explain(f"operation {task.sequence[v.op].name!r}, {v}"))
@@ -123,11 +125,13 @@ def build_problem(
         qa, qb = domains[va].configs[i], domains[vb].configs[j]
         if va.assembly == vb.assembly:
             la, lb = domains[va].labels[i], domains[vb].labels[j]
-            key = (va.op, va.assembly, *sorted((la, lb)))
+            key = (va.op, va.assembly, *sorted(((la, qa.tobytes()), (lb, qb.tobytes()))))
             ok = together.get(key)
             if ok is None:
                 pose = task.sequence[va.op].world_T_goal
-                ok = holders_can_hold(task, va.assembly, (la, lb), pose, (qa, qb), torque_limit)
+                ok = holders_can_hold(
+                    task, va.assembly, (la, lb), pose, (qa, qb), torque_limit, effort_fraction
+                )
                 together[key] = ok
             if not ok:
                 return True
@@ -157,7 +161,7 @@ def plan_task(
     domains = shuffled(cache.domains(task, checker, params), seed)
     domains_s = time.perf_counter() - t0
     while True:
-        problem = build_problem(task, domains, checker, params.torque_limit)
+        problem = build_problem(task, domains, checker, params.torque_limit, params.effort_fraction)
         grasp_plan = _search(problem, config, progress)
         if grasp_plan.stop is not Stop.INFEASIBLE:
             break

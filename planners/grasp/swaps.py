@@ -132,6 +132,7 @@ def plan_swap(
             frame,
             [h.config for h in hs],
             params.torque_limit,
+            params.effort_fraction,
         )
 
     def collides(a: int, b: int) -> bool:
