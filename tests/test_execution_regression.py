@@ -27,7 +27,7 @@ from assembly_cell.planners.pipeline import CellSession, execute_plan, prepare, 
 from assembly_cell.planners.results import judge_record
 from assembly_cell.planners.scheduling.allocation import Assemble, Pass, busy_profile
 from assembly_cell.scenarios.builtin import builtin_task
-from assembly_cell.scenarios.errors import InfeasibleError, InputError
+from assembly_cell.scenarios.errors import InputError
 from assembly_cell.scenarios.poses import Pose
 
 PLANNING = PlanningConfig(seed=0, patience_s=1.0, time_limit_s=30.0)
@@ -86,18 +86,6 @@ def test_stairs_2_is_built(stairs):
         "robot_contacts",
         "steps",
     }
-
-
-# grid-2x2 with the real links: its last operation (op 19: grid_3 and the four plates of cell
-# 1_1, five robots around one cell) has no collision-free assignment (measured also with
-# `plan grid-2x2 --base-samples 72`); the narrower model planned it with a holder swap.
-GRID_PLANNING = replace(PLANNING, patience_s=3.0)
-
-
-@pytest.mark.slow
-def test_grid_2x2_is_beyond_one_real_arm(cache):
-    with pytest.raises(InfeasibleError, match="operation 19 .*grid_3"):
-        run_task(builtin_task("grid-2x2"), GRID_PLANNING, cache=cache)
 
 
 SIMPLE_CHAIR_NOISE = ExecutionParams(noise_seed=1, **DEFAULT_NOISE)

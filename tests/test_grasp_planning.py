@@ -220,6 +220,21 @@ def test_naive_meets_its_deadline(cache):
     assert "ran out of time" in str(err.value)
 
 
+def test_grid_2x2_plans_at_the_real_strength(cache):
+    """With the grids' 220 mm plates five YouBots fit around its last cell (op 19: grid_3 and
+    the four plates of cell 1_1), which had no collision-free assignment with the stairs'
+    150 mm plates (their bases collide): the exact planner proves 7 regrasps at the real wrist
+    and arm efforts, one holder per input, and the plan with its hand-offs verifies."""
+    task = builtin_task("grid-2x2")
+    checker = CollisionChecker(World(task))
+    result = plan_task(task, checker, PlanningConfig(planner="exact", seed=0), cache=cache)
+    assert result.grasp_plan.optimal and result.grasp_plan.lower_bound == 7
+    assert result.plan.regrasps == 7
+    assert set(result.plan.holder_counts().values()) == {1}
+    assert [len(op.inputs) for op in task.operations] == [4, 5, 5, 5]
+    assert verify_plan(result.plan, task, checker) == []
+
+
 def test_unknown_planner_is_bad_input(stairs2, cache):
     task, checker = stairs2
     with pytest.raises(InputError, match="unknown planner"):
