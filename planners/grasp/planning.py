@@ -32,7 +32,14 @@ import numpy as np
 from assembly_cell.cell.kinematics import world_T_tcp
 from assembly_cell.planners.grasp.anytime import anytime
 from assembly_cell.planners.grasp.config import DEFAULT_PLANNING, PlanningConfig
-from assembly_cell.planners.grasp.csp import GraspCSP, GraspPlan, GraspProblem, Stop, Variable
+from assembly_cell.planners.grasp.csp import (
+    GraspCSP,
+    GraspPlan,
+    GraspProblem,
+    Label,
+    Stop,
+    Variable,
+)
 from assembly_cell.planners.grasp.domains import (
     DEFAULT_PARAMS,
     Domain,
@@ -44,7 +51,12 @@ from assembly_cell.planners.grasp.domains import (
 )
 from assembly_cell.planners.grasp.exact import exact
 from assembly_cell.planners.grasp.handoff_gap import HandoffGap
-from assembly_cell.planners.grasp.holders import holders_can_hold
+from assembly_cell.planners.grasp.holders import (
+    arm_loads,
+    holders_can_hold,
+    load_shares,
+    tcp_points,
+)
 from assembly_cell.planners.grasp.naive import naive
 from assembly_cell.planners.grasp.plan_file import (
     HandoffStep,
@@ -119,21 +131,26 @@ def build_problem(
         {v: d.labels for v, d in domains.items()},
         holder_numbers(domains),
     )
-    together: dict[tuple, bool] = {}
+    wrists: dict[tuple, tuple | None] = {}  # per pair of grasps: the shares, None if unstable
+
+    def shares(op: int, assembly: str, labels: tuple[Label, Label]) -> tuple | None:
+        """holders_can_hold's wrist half, once per pair of grasps (it needs no
+        configurations), with the shares its arm half needs (forces, moments, TCP points)."""
+        key = (op, assembly, labels)
+        if key not in wrists:
+            pose = task.sequence[op].world_T_goal
+            wrists[key] = None
+            if holders_can_hold(task, assembly, labels, pose, None, torque_limit):
+                found = load_shares(task, assembly, labels, pose)
+                forces, moments = [s.force for s in found], [s.moment for s in found]
+                wrists[key] = (forces, moments, tcp_points(task, labels, pose))
+        return wrists[key]
 
     def collides(va: Variable, i: int, vb: Variable, j: int) -> bool:
         qa, qb = domains[va].configs[i], domains[vb].configs[j]
         if va.assembly == vb.assembly:
-            la, lb = domains[va].labels[i], domains[vb].labels[j]
-            key = (va.op, va.assembly, *sorted(((la, qa.tobytes()), (lb, qb.tobytes()))))
-            ok = together.get(key)
-            if ok is None:
-                pose = task.sequence[va.op].world_T_goal
-                ok = holders_can_hold(
-                    task, va.assembly, (la, lb), pose, (qa, qb), torque_limit, effort_fraction
-                )
-                together[key] = ok
-            if not ok:
+            pair = shares(va.op, va.assembly, (domains[va].labels[i], domains[vb].labels[j]))
+            if pair is None or arm_loads((qa, qb), *pair).max() > effort_fraction:
                 return True
         return checker.robots_collide(qa, qb)
 
