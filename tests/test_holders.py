@@ -1,6 +1,7 @@
 """Several holders of one assembly: the load-share model, holder variables and links, swaps."""
 
 import dataclasses
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -20,9 +21,10 @@ from assembly_cell.planners.grasp.holders import (
     stable_alone,
     tcp_points,
 )
-from assembly_cell.planners.grasp.plan_file import load_plan, save_plan
+from assembly_cell.planners.grasp.plan_file import Holding, load_plan, save_plan
 from assembly_cell.planners.grasp.planning import plan_task, verify_plan
 from assembly_cell.planners.grasp.regrasp import plan_holder_swap
+from assembly_cell.planners.grasp.swaps import _latter_takers
 from assembly_cell.planners.grasp.synthetic import chain_sequence
 from assembly_cell.planners.scheduling.allocation import allocate
 from assembly_cell.scenarios.builtin import builtin_task
@@ -106,6 +108,30 @@ def test_two_holders_arms_carry_their_own_shares():
     assert holders_can_hold(task, assembly, pair, pose, qs, 1.0, worst + 1e-9)
     assert not holders_can_hold(task, assembly, pair, pose, qs, 1.0, worst - 1e-9)
     assert holders_can_hold(task, assembly, pair, pose, qs, 1.0, None)
+
+
+def test_a_swap_may_take_the_latter_operations_own_holders():
+    """Holder swaps at the former operation's site take the latter's own planned holders of
+    the regrasped links when both operations hold the assembly at one world pose (grid-2x2's
+    cells) and the robot stands on no part lying on the floor; at another pose none."""
+    task = builtin_task("grid-2x2")
+    checker = CollisionChecker(World(task))
+    names = [op.name for op in task.sequence]
+    former, latter = names.index("cell_1_0"), names.index("cell_1_1")
+    target = Variable(latter, "grid_3")
+    mine = Holding(Label("plate_0_0_00", 0), home_configuration())
+    csp = SimpleNamespace(links=[SimpleNamespace(target=target)])
+    plan = SimpleNamespace(transfers=frozenset())
+    values = {target: mine}
+    assert _latter_takers(task, checker, csp, plan, values, [0], former, latter) == [mine]
+    kept = SimpleNamespace(transfers=frozenset({0}))
+    assert _latter_takers(task, checker, csp, kept, values, [0], former, latter) == []
+    pick = names.index("grasp_plate_1_1_00")
+    assert _latter_takers(task, checker, csp, plan, values, [0], pick, latter) == []
+    lying = task.part("plate_1_1_00").world_T_initial.pos  # still on the floor at cell_1_0
+    on_it = Holding(mine.label, np.r_[lying[:2], home_configuration()[2:]])
+    values = {target: on_it}
+    assert _latter_takers(task, checker, csp, plan, values, [0], former, latter) == []
 
 
 def test_an_input_with_two_holders_gets_two_variables_and_two_links():
