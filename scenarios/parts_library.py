@@ -24,6 +24,7 @@ PART_KINDS = (
     "fastener",
     "wide_fastener",
     "square_plate",
+    "grid_plate",
 )
 
 

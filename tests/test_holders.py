@@ -1,26 +1,30 @@
 """Several holders of one assembly: the load-share model, holder variables and links, swaps."""
 
 import dataclasses
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from assembly_cell.cell.collision import CollisionChecker
-from assembly_cell.cell.world import World
+from assembly_cell.cell.world import World, home_configuration
 from assembly_cell.planners.grasp.config import PlanningConfig
 from assembly_cell.planners.grasp.csp import GraspCSP, Label, Variable
 from assembly_cell.planners.grasp.domains import DomainParams, holder_counts
 from assembly_cell.planners.grasp.holders import (
     LOAD_SHARE_LENGTH,
+    arm_loads,
     grasp_labels,
     holders_can_hold,
     load_shares,
     share_wrenches,
     stable_alone,
+    tcp_points,
 )
-from assembly_cell.planners.grasp.plan_file import load_plan, save_plan
+from assembly_cell.planners.grasp.plan_file import Holding, load_plan, save_plan
 from assembly_cell.planners.grasp.planning import plan_task, verify_plan
 from assembly_cell.planners.grasp.regrasp import plan_holder_swap
+from assembly_cell.planners.grasp.swaps import _latter_takers
 from assembly_cell.planners.grasp.synthetic import chain_sequence
 from assembly_cell.planners.scheduling.allocation import allocate
 from assembly_cell.scenarios.builtin import builtin_task
@@ -68,8 +72,9 @@ def test_one_holder_is_the_wrist_check_of_the_grasps():
     task = builtin_task("grid-2x2")
     op = task.sequence[-1]
     assembly = op.inputs[0]
-    labels = grasp_labels(task, assembly)[:40]
+    labels = grasp_labels(task, assembly)[::16]  # 57 of its 912 grasps, 52 of them stable
     alone = stable_alone(task, assembly, labels, op.world_T_goal, 1.0)
+    assert (len(labels), int(alone.sum())) == (57, 52)
     for lab, ok in zip(labels, alone, strict=True):
         grasp = task_grasps(task, lab.part)[lab.grasp]
         torque = grasp_torque(task, assembly, lab.part, grasp, op.world_T_goal)
@@ -79,6 +84,54 @@ def test_one_holder_is_the_wrist_check_of_the_grasps():
         assert holders_can_hold(task, assembly, [lab], op.world_T_goal) == ok
     assert not holders_can_hold(task, assembly, [labels[0], labels[0]], op.world_T_goal)
     assert not alone.all() and alone.any()
+
+
+def test_two_holders_arms_carry_their_own_shares():
+    """The arm check of two holders: each arm under its share (load_shares at its TCP), so
+    the pair holds exactly when the larger of the two arms' joint loads is within the
+    effort fraction; without a fraction only the wrists are checked."""
+    task = builtin_task("grid-2x2")
+    op = task.sequence[-1]
+    assembly = op.inputs[0]
+    labels = grasp_labels(task, assembly)
+    pose = op.world_T_goal
+    pair = next(
+        (labels[0], b) for b in labels[1:] if holders_can_hold(task, assembly, (labels[0], b), pose)
+    )
+    qs = np.stack([home_configuration(), home_configuration()])
+    shares = load_shares(task, assembly, pair, pose)
+    loads = arm_loads(
+        qs, [s.force for s in shares], [s.moment for s in shares], tcp_points(task, pair, pose)
+    )
+    worst = float(loads.max())
+    assert loads.shape == (2, 5) and worst > 0.0
+    assert holders_can_hold(task, assembly, pair, pose, qs, 1.0, worst + 1e-9)
+    assert not holders_can_hold(task, assembly, pair, pose, qs, 1.0, worst - 1e-9)
+    assert holders_can_hold(task, assembly, pair, pose, qs, 1.0, None)
+
+
+def test_a_swap_may_take_the_latter_operations_own_holders():
+    """Holder swaps at the former operation's site take the latter's own planned holders of
+    the regrasped links when both operations hold the assembly at one world pose (grid-2x2's
+    cells) and the robot stands on no part lying on the floor; at another pose none."""
+    task = builtin_task("grid-2x2")
+    checker = CollisionChecker(World(task))
+    names = [op.name for op in task.sequence]
+    former, latter = names.index("cell_1_0"), names.index("cell_1_1")
+    target = Variable(latter, "grid_3")
+    mine = Holding(Label("plate_0_0_00", 0), home_configuration())
+    csp = SimpleNamespace(links=[SimpleNamespace(target=target)])
+    plan = SimpleNamespace(transfers=frozenset())
+    values = {target: mine}
+    assert _latter_takers(task, checker, csp, plan, values, [0], former, latter) == [mine]
+    kept = SimpleNamespace(transfers=frozenset({0}))
+    assert _latter_takers(task, checker, csp, kept, values, [0], former, latter) == []
+    pick = names.index("grasp_plate_1_1_00")
+    assert _latter_takers(task, checker, csp, plan, values, [0], pick, latter) == []
+    lying = task.part("plate_1_1_00").world_T_initial.pos  # still on the floor at cell_1_0
+    on_it = Holding(mine.label, np.r_[lying[:2], home_configuration()[2:]])
+    values = {target: on_it}
+    assert _latter_takers(task, checker, csp, plan, values, [0], former, latter) == []
 
 
 def test_an_input_with_two_holders_gets_two_variables_and_two_links():
