@@ -61,9 +61,17 @@ SELF_EXCLUDED_BODY_PAIRS = (FINGER_BODIES,)
 
 
 ROBOT_CLEARANCE_M = 0.003
-"""Two robots' configurations in a plan keep at least this distance (m) between any of their
-geoms: room for what execution adds to a planned configuration (the base's tracking error,
-about 2 mm, and the corrections from sensed poses, measured up to about 6 mm)."""
+"""Two robots' configurations in a plan keep at least this distance (m) between their arms'
+geoms (arm_link_2 to the fingers): the executor's arm makes up for its base's sensed tracking
+error, so an arm strays from its plan only by the sensing noise and the corrections."""
+BASE_CLEARANCE_M = 0.008
+"""Two robots' geoms that move rigidly with their bases (chassis, wheels, arm_link_0 and
+arm_link_1: `BASE_CARRIED_BODIES`) keep at least this distance (m) in a plan: the base's
+tracking error (2 mm per axis and robot, so about 2.8 mm between two bases, one standard
+deviation) is not made up for there; 8 mm is nearly three of them. A base-carried geom and an
+arm geom keep the mean of the two clearances (5.5 mm)."""
+BASE_CARRIED_BODIES = ("base_link", "arm_link_0", "arm_link_1")
+"""The robot bodies that follow the base's pose rigidly (arm_link_1 turns with joint 1 only)."""
 
 
 def inflate_geoms(m: mujoco.MjModel, geoms: np.ndarray, by: float) -> None:
@@ -95,6 +103,13 @@ def inflate_geoms(m: mujoco.MjModel, geoms: np.ndarray, by: float) -> None:
         first, count = int(m.body_bvhadr[b]), int(m.body_bvhnum[b])
         if first >= 0:
             m.bvh_aabb[first : first + count, 3:] += by
+
+
+def base_carried_geoms(m: mujoco.MjModel, robot) -> np.ndarray:
+    """The robot's collision geoms on `BASE_CARRIED_BODIES` (ids, sorted)."""
+    bodies = {m.body(robot.prefix + name).id for name in BASE_CARRIED_BODIES}
+    geoms = np.asarray(robot.geom_ids, dtype=int)
+    return np.sort(geoms[np.isin(m.geom_bodyid[geoms], list(bodies))])
 
 
 class CollisionChecker:
@@ -138,7 +153,11 @@ class CollisionChecker:
         set_bits(m, w.robots[0].geom_ids, Bits(PairBit.ROBOT_A, PairBit.ROBOT_B))
         set_bits(m, w.robots[1].geom_ids, Bits(PairBit.ROBOT_B, PairBit.ROBOT_A))
         refresh_body_bits(m)
-        inflate_geoms(m, np.concatenate([r.geom_ids for r in w.robots]), ROBOT_CLEARANCE_M / 2)
+        for r in w.robots:
+            carried = base_carried_geoms(m, r)
+            arm = np.setdiff1d(np.asarray(r.geom_ids, dtype=int), carried)
+            inflate_geoms(m, carried, BASE_CLEARANCE_M / 2)
+            inflate_geoms(m, arm, ROBOT_CLEARANCE_M / 2)
         for i in range(2):
             set_robot_configuration(w, i, w.home, FINGER_OPEN)
         self._pair_adr = [r.qpos_adr[:CONFIG_DIM] for r in w.robots]
@@ -237,7 +256,7 @@ class CollisionChecker:
                 dx = dx0 + ax - (cb * xb - sb * yb)
                 dy = dy0 + ay - (sb * xb + cb * yb)
                 dz = za - zb
-                reach = ra + rb + ROBOT_CLEARANCE_M
+                reach = ra + rb + BASE_CLEARANCE_M
                 if dx * dx + dy * dy + dz * dz <= reach * reach:
                     return True
         return False
@@ -247,7 +266,7 @@ class CollisionChecker:
         sa = self.bounds.world_spheres_batch(np.atleast_2d(qa))
         sb = self.bounds.world_spheres_batch(np.atleast_2d(qb))
         diff = sa[:, :, None, :3] - sb[:, None, :, :3]
-        reach = sa[:, :, None, 3] + sb[:, None, :, 3] + ROBOT_CLEARANCE_M
+        reach = sa[:, :, None, 3] + sb[:, None, :, 3] + BASE_CLEARANCE_M
         return np.any(np.sum(diff * diff, axis=-1) <= reach * reach, axis=(1, 2))
 
     def robots_collide(self, qa, qb) -> bool:

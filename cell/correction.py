@@ -28,6 +28,8 @@ simple-chair run, 0.1 keeps every correction's base shift under 20 mm (1e-3 move
 up to 0.13 m chasing a 0.3 degree tilt the arm cannot take) at a residual under 0.3 degrees."""
 IK_JOINT_WEIGHTS = np.array([0.3, 0.3, 0.5, 1.0, 1.0, 1.0, 1.0, 1.0])
 """How readily the IK moves each configuration joint (x, y, yaw, q1..q5): the base less."""
+ARM_ONLY_WEIGHTS = np.array([0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0])
+"""IK weights that keep the base where it is and move only the arm's five joints."""
 IK_TOLERANCE_M = 1e-5
 IK_TOLERANCE_RAD = 0.02
 """The 5-joint arm cannot tilt its gripper out of the arm's plane: what is left of a sensed
@@ -63,6 +65,9 @@ class GripperIK:
         self.world = world
         self.jacp = np.zeros((3, self.m.nv))
         self.jacr = np.zeros((3, self.m.nv))
+        self.robot_of_geom = np.full(self.m.ngeom, -1)
+        for i, r in enumerate(world.robots):
+            self.robot_of_geom[np.asarray(r.geom_ids)] = i
 
     def gripper_pose(self, robot: int, q: np.ndarray) -> Pose:
         """World pose of robot's arm_link_5 at configuration q (others as in the world)."""
@@ -72,7 +77,19 @@ class GripperIK:
         mujoco.mj_kinematics(self.m, self.d)
         return Pose(self.d.xpos[r.arm_link_5].copy(), self.d.xquat[r.arm_link_5].copy())
 
-    def solve(self, robot: int, q: np.ndarray, target: Pose) -> np.ndarray | None:
+    def touches_robots(self, robot: int, q: np.ndarray) -> bool:
+        """Whether robot at configuration q (the rest of the world as it is now) touches itself
+        or another robot: MuJoCo's contacts on the scratch copy."""
+        self.gripper_pose(robot, q)
+        mujoco.mj_collision(self.m, self.d)
+        geoms = self.d.contact.geom[: self.d.ncon]
+        owners = self.robot_of_geom[geoms]
+        mine = (owners == robot).any(axis=1)
+        return bool(np.any(mine & (owners >= 0).all(axis=1)))
+
+    def solve(
+        self, robot: int, q: np.ndarray, target: Pose, joint_weights: np.ndarray | None = None
+    ) -> np.ndarray | None:
         """The configuration near q whose gripper is at `target`; None unless within
         `IK_TOLERANCE_M` and `IK_TOLERANCE_RAD` (the 5-joint arm on its 3-joint base cannot
         reach every orientation) and within the joint ranges.
@@ -87,7 +104,7 @@ class GripperIK:
         joints = self.m.dof_jntid[dofs]
         lo, hi = self.m.jnt_range[joints, 0], self.m.jnt_range[joints, 1]
         limited = self.m.jnt_limited[joints].astype(bool)
-        weights = np.diag(IK_JOINT_WEIGHTS)
+        weights = np.diag(IK_JOINT_WEIGHTS if joint_weights is None else joint_weights)
         q = np.array(q, dtype=float)
         err = np.zeros(6)
         for k in range(IK_ITERATIONS + 1):

@@ -13,10 +13,16 @@ from dataclasses import replace
 import mujoco
 import numpy as np
 
-from assembly_cell.cell.correction import MAX_CORRECTION_M, Line, sensed, shifted
+from assembly_cell.cell.correction import (
+    ARM_ONLY_WEIGHTS,
+    MAX_CORRECTION_M,
+    Line,
+    sensed,
+    shifted,
+)
 from assembly_cell.cell.mates import holding, mate_target, settled_mate
 from assembly_cell.cell.noise import base_error
-from assembly_cell.cell.steps import Give, Grip, Move, Step
+from assembly_cell.cell.steps import Give, Grip, Move, Parallel, Step
 from assembly_cell.cell.world import CONFIG_DIM, part_pose
 from assembly_cell.scenarios.poses import Pose
 
@@ -31,6 +37,14 @@ TOUCH_UP_SETTLE_S = 0.5
 """Simulated time (s) the held assembly settles after a touch-up, before it is sensed again."""
 TOUCH_UPS = 3
 """Most touch-ups (count) after one insertion."""
+BASE_MARKER_SPREAD_M = 0.4
+"""Distance (m) between the motion-capture markers on a base: the chassis is 0.58 by 0.38 m,
+so markers at its corners are about 0.4 m apart or more; half a millimetre of marker noise
+over them turns the sensed base by about 0.07 degrees."""
+COMPENSATION_CHECKS = 12
+"""Configurations (count, evenly in time, both ends included) along a move at which the
+base compensation is checked for robot contacts: the moves are the plan's, so only the
+compensation's few millimetres are new."""
 
 
 class CorrectiveMoves:
@@ -77,6 +91,9 @@ class CorrectiveMoves:
             kind = "grasp"
         elif robot in self.planned_grasp and (" brings " in move.name or "(insert)" in move.name):
             q_now = np.asarray(move.path.sample(0.0)) + (0.0 if start is None else start)
+            slide = self._slide_after(move)
+            if slide is not None:
+                return self._way_in(move, q_now, slide)
             target, kind = self._mate_target(move, q_now), "mate"
             if target is None:
                 part, planned = self.planned_grasp[robot]
@@ -99,6 +116,30 @@ class CorrectiveMoves:
             return None
         self.corrections.append((robot, kind, shift))
         return q - q_end
+
+    def _slide_after(self, move: Move) -> Move | None:
+        """The robot's slide in that follows this move in the next step, if there is one."""
+        if self.current + 1 >= len(self.steps_list):
+            return None
+        step = self.steps_list[self.current + 1]
+        for mv in step.moves if isinstance(step, Parallel) else (step,):
+            if isinstance(mv, Move) and mv.robot == move.robot and "(slide in)" in mv.name:
+                return mv
+        return None
+
+    def _way_in(self, move: Move, q_now: np.ndarray, slide: Move):
+        """The correction of a move to the way in of a slide in: the one that aims the slide's
+        end at its mate, made already here, so that the slide in runs straight along the
+        corrected line instead of sweeping the correction in sideways next to the robots it
+        slides past (its own correction then adds only what fresh sensing changes)."""
+        robot = move.robot
+        found = settled_mate(self.steps_list, self.current, robot, *holding(self.w, robot))
+        if found is None:
+            return None
+        target = self._aim_target(robot, q_now, *found)[0]
+        return self._solve(
+            robot, np.asarray(slide.path.sample(slide.path.duration)), target, "way in"
+        )
 
     def _mate_target(self, move: Move, q_now: np.ndarray) -> Pose | None:
         """For a move that ends an insertion (not a pre-insert) whose joint's mate stays put
@@ -163,17 +204,81 @@ class CorrectiveMoves:
         """The path the robot really follows: the commanded one with its base's tracking
         error, drawn anew (`base_noise_m`, `_deg`) for a move that drives the base, blended in
         over the move from the last one, and kept while the base stands (a touch-up,
-        `drives=False`, or an arm-only move). The executor never learns it: it only senses
-        parts."""
+        `drives=False`, or an arm-only move). The executor does not know the error; with
+        `compensate_base` it senses the base where it stops (`_sense_base`) and the arm makes
+        up for what it sensed (`_compensation`), blended in with the error."""
         if self.p.base_noise_m <= 0 and self.p.base_noise_deg <= 0:
             return path
         before = self.base_error.get(robot, np.zeros(CONFIG_DIM))
-        after = before
+        error = np.r_[before[:3], np.zeros(CONFIG_DIM - 3)]
         base = np.asarray(path.sample(path.duration))[:3] - np.asarray(path.sample(0.0))[:3]
         if drives and np.abs(base).max() > 1e-6:
-            after = base_error(self.base_rng, self.p.base_noise_m, self.p.base_noise_deg)
+            error = base_error(self.base_rng, self.p.base_noise_m, self.p.base_noise_deg)
+            self.base_seen.pop(robot, None)
+        after = error
+        if self.p.compensate_base and self.ik is not None:
+            if robot not in self.base_seen:
+                self.base_seen[robot] = self._sense_base(error)
+            seen = np.r_[self.base_seen[robot], np.zeros(CONFIG_DIM - 3)]
+            believed = self.base_believed.get(robot, np.zeros(CONFIG_DIM))
+            arm = self._compensation(robot, path, seen, believed)
+            after = error + arm
+            self.base_believed[robot] = seen + arm
         out = shifted(path, after, before)
         if out is None:
             return path
         self.base_error[robot] = after
+        return out
+
+    def _sense_base(self, error: np.ndarray) -> np.ndarray:
+        """The base's tracking error (x, y in m, yaw in rad) as motion capture reports it
+        where the base stops: `sensor_noise_m` per axis on x and y, and on yaw the noise those
+        markers give over the chassis, `sensor_noise_m / BASE_MARKER_SPREAD_M` (the parts'
+        `sensor_noise_deg` is the same marker noise over a part's 10 cm). One reading per
+        stop, kept while the base stands, so corrections made while it stands agree."""
+        noise = self.p.sensor_noise_m
+        seen = np.asarray(error[:3], dtype=float).copy()
+        if noise > 0:
+            seen[:2] += self.base_sense_rng.normal(scale=noise, size=2)
+            seen[2] += self.base_sense_rng.normal(scale=noise / BASE_MARKER_SPREAD_M)
+        return seen
+
+    def _compensation(self, robot: int, path, seen: np.ndarray, believed: np.ndarray):
+        """The arm's offset (8, base entries zero) that keeps the gripper at the commanded end
+        configuration's pose while the base stands off by `seen` (8, the sensed x, y, yaw):
+        the arm-only IK from the sensed base. Zero if the IK finds no such arm pose, or if the
+        move with it, as the executor believes it (from `believed`, the last move's sensed base
+        and arm offset), would make the robot touch itself or another robot as they stand now
+        (`COMPENSATION_CHECKS` configurations along it, and along the robot's next moves while
+        its base stands, `_standing_moves`; an arm held in place over its own chassis while
+        the chassis stands off can): the base error then stays uncorrected."""
+        q_end = np.asarray(path.sample(path.duration), dtype=float)
+        start = q_end + seen
+        q = self.ik.solve(robot, start, self.ik.gripper_pose(robot, q_end), ARM_ONLY_WEIGHTS)
+        out = np.zeros(CONFIG_DIM)
+        if q is None:
+            return out
+        arm = np.r_[np.zeros(3), q[3:] - q_end[3:]]
+        lines = [shifted(path, seen + arm, believed)]
+        lines += [shifted(p, seen + arm, seen + arm) for p in self._standing_moves(robot)]
+        for line in filter(None, lines):
+            for t in np.linspace(0.0, line.duration, COMPENSATION_CHECKS):
+                if self.ik.touches_robots(robot, np.asarray(line.sample(t))):
+                    return out
+        return arm
+
+    def _standing_moves(self, robot: int) -> list:
+        """The robot's planned moves after the current step up to and including the next
+        one that drives its base: the compensation made now is carried into them (blended
+        out only by a later compensation), so it must keep them clear too."""
+        out = []
+        for step in self.steps_list[self.current + 1 :]:
+            moves = step.moves if isinstance(step, Parallel) else (step,)
+            for mv in moves:
+                if not isinstance(mv, Move) or mv.robot != robot or mv.path.duration <= 0:
+                    continue
+                out.append(mv.path)
+                start, end = mv.path.sample(0.0), mv.path.sample(mv.path.duration)
+                if np.abs(np.asarray(end)[:3] - np.asarray(start)[:3]).max() > 1e-6:
+                    return out
         return out

@@ -126,7 +126,10 @@ class _Runner(CorrectiveMoves):
         self.ik = GripperIK(world) if params.correct else None
         self.rng = np.random.default_rng(params.noise_seed)
         self.base_rng = np.random.default_rng([params.noise_seed, 2])
+        self.base_sense_rng = np.random.default_rng([params.noise_seed, 3])
         self.base_error: dict[int, np.ndarray] = {}
+        self.base_seen: dict[int, np.ndarray] = {}
+        self.base_believed: dict[int, np.ndarray] = {}
         self.d.ctrl[self.ff_ids.ravel()] = 0.0
         self.leads = _leads(m, world.robots[0]) if params.feedforward else [(0.0, slice(None))]
 

@@ -36,6 +36,9 @@ class ExecutionParams:
     """Whether MuJoCo's sleeping is on during the run (flag)."""
     correct: bool = True
     """Whether approaches and insertions are corrected from sensed poses (flag)."""
+    compensate_base: bool = True
+    """Whether the executor senses each base after its moves (motion capture, the sensing
+    noise) and the arm makes up for the base's tracking error (flag; needs `correct`)."""
     sensor_noise_m: float = 0.0
     """Standard deviation (m) of the sensed positions of parts."""
     sensor_noise_deg: float = 0.0

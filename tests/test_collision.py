@@ -25,17 +25,37 @@ def test_robots_three_metres_apart_are_free(checker, candle):
     assert not checker.may_touch(candle, at(candle, x=3.0))
 
 
-def test_robots_side_by_side_keep_the_clearance(checker, candle):
+def test_robots_side_by_side_keep_the_base_clearance(checker, candle):
     """The wheels (radius 0.0475 m, 0.035 m half-width, axles 0.158 m off the centre line)
     reach 0.193 m to each side: two robots side by side touch at 0.386 m between their
-    centres, and a plan keeps ROBOT_CLEARANCE_M (3 mm) more."""
-    from assembly_cell.cell.collision import ROBOT_CLEARANCE_M
+    centres, and a plan keeps BASE_CLEARANCE_M (8 mm) more between the wheels, which move
+    with the base."""
+    from assembly_cell.cell.collision import BASE_CLEARANCE_M, ROBOT_CLEARANCE_M
 
-    assert ROBOT_CLEARANCE_M == 0.003
+    assert (ROBOT_CLEARANCE_M, BASE_CLEARANCE_M) == (0.003, 0.008)
     assert checker.robots_collide(candle, at(candle, y=0.385))
-    assert checker.robots_collide(candle, at(candle, y=0.386 + 0.002))
-    assert not checker.robots_collide(candle, at(candle, y=0.386 + 0.004))
-    assert checker.may_touch(candle, at(candle, y=0.386 + 0.002))
+    assert checker.robots_collide(candle, at(candle, y=0.386 + 0.007))
+    assert not checker.robots_collide(candle, at(candle, y=0.386 + 0.009))
+    assert checker.may_touch(candle, at(candle, y=0.386 + 0.007))
+
+
+def test_base_carried_geoms_grow_by_half_the_base_clearance_the_arm_by_half_its_own(checker):
+    """In the pair world every geom grows by half its pair's clearance (two grown geoms touch
+    where the real ones come within the sum): the chassis, wheels and arm links 0 and 1 by
+    4 mm, arm_link_2 to the fingers by 1.5 mm, against the uninflated single world."""
+    from assembly_cell.cell.collision import base_carried_geoms
+
+    pair, single = checker.pair_world, checker._single
+    robot = pair.robots[0]
+    carried = set(base_carried_geoms(pair.model, robot).tolist())
+    names = {pair.model.geom(g).name.split("/", 1)[1] for g in carried}
+    assert {"chassis", "wheel_fl", "arm_link_0_collision", "arm_link_1_collision"} <= names
+    assert not any(n.startswith(("arm_link_2", "arm_link_3", "palm", "finger")) for n in names)
+    for g in robot.geom_ids:
+        name = pair.model.geom(int(g)).name.split("/", 1)[1]
+        grown = pair.model.geom_size[g] - single.model.geom(single.robots[0].prefix + name).size
+        expect = 0.004 if int(g) in carried else 0.0015
+        assert grown.max() == pytest.approx(expect, abs=1e-12)
 
 
 def test_overlapping_bases_collide(checker, candle):

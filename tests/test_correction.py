@@ -95,3 +95,23 @@ def test_a_move_after_a_correction_starts_where_it_left_the_robot():
     out = shifted(path, np.zeros(8), before)
     np.testing.assert_allclose(out.sample(0.0), q0 + before)
     np.testing.assert_allclose(out.sample(out.duration), q1)
+
+
+def test_an_arm_only_solve_keeps_the_base_and_reaches_the_gripper_pose(world):
+    """ARM_ONLY_WEIGHTS: the base stands 2 mm and 0.2 degrees off; the arm alone puts the
+    gripper back where the base at its place would have it (position exact, the orientation
+    within the 5-joint arm's residual)."""
+    from assembly_cell.cell.correction import ARM_ONLY_WEIGHTS
+
+    ik = GripperIK(world)
+    q = robot_configuration(world, 0)
+    q[3:] = [2.9671, 1.6, -2.2, 2.0, 2.9234]
+    off = q + np.r_[0.002, -0.002, np.radians(0.2), np.zeros(5)]
+    target = ik.gripper_pose(0, q)
+    assert ik.gripper_pose(0, off).distance(target)[0] > 0.002
+    solved = ik.solve(0, off, target, ARM_ONLY_WEIGHTS)
+    assert solved is not None
+    assert np.array_equal(solved[:3], off[:3])
+    dp, da = ik.gripper_pose(0, solved).distance(target)
+    assert dp < 1e-5 and da < 0.02
+    assert np.abs(solved[3:] - q[3:]).max() < 0.05

@@ -16,6 +16,7 @@ from assembly_cell.cell.world import World, part_pose, robot_configuration
 from assembly_cell.planners.motion.planning import time_parameterize
 from assembly_cell.scenarios.builtin import builtin_task
 from assembly_cell.scenarios.errors import InputError
+from assembly_cell.scenarios.poses import Pose
 
 
 @pytest.fixture(scope="module")
@@ -172,3 +173,27 @@ def test_noise_levels_must_not_be_negative():
         "base_noise_m": 0.002,
         "base_noise_deg": 0.2,
     }
+
+
+def test_the_arm_makes_up_for_the_sensed_base_error(world, parking):
+    """A base driven 0.2 m stops off by its tracking error (2 mm, 0.2 degrees): with the
+    sensing noise off, the compensating arm puts the gripper where the noiseless run has it
+    (measured: 0.0 mm, the 5-joint arm leaving 0.24 to 0.38 degrees of turn it cannot take
+    back), and without compensation the gripper stays 1.2 to 2.8 mm off."""
+    goal = parking[0].copy()
+    goal[:2] += 0.2 * np.array([np.cos(goal[2]), np.sin(goal[2])])
+    schedule = Schedule(parking, (Move(0, towards(parking[0], goal), settle_s=0.5),))
+    gripper = world.robots[0].arm_link_5
+
+    def run(params):
+        execute_schedule(world, schedule, params)
+        return Pose(world.data.xpos[gripper].copy(), world.data.xquat[gripper].copy())
+
+    reference = run(ExecutionParams())
+    for seed in range(3):
+        noisy = {"base_noise_m": 0.002, "base_noise_deg": 0.2, "noise_seed": seed}
+        dp, da = run(ExecutionParams(**noisy)).distance(reference)
+        assert dp < 1e-4 and np.degrees(da) < 0.5
+        dp, _ = run(ExecutionParams(compensate_base=False, **noisy)).distance(reference)
+        assert dp > 0.001
+    reset_world(world, parking)
