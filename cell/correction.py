@@ -77,15 +77,15 @@ class GripperIK:
         mujoco.mj_kinematics(self.m, self.d)
         return Pose(self.d.xpos[r.arm_link_5].copy(), self.d.xquat[r.arm_link_5].copy())
 
-    def touches_robots(self, robot: int, q: np.ndarray) -> bool:
+    def touches_robots(self, robot: int, q: np.ndarray, others: bool = True) -> bool:
         """Whether robot at configuration q (the rest of the world as it is now) touches itself
-        or another robot: MuJoCo's contacts on the scratch copy."""
+        or, with `others`, another robot: MuJoCo's contacts on the scratch copy."""
         self.gripper_pose(robot, q)
         mujoco.mj_collision(self.m, self.d)
-        geoms = self.d.contact.geom[: self.d.ncon]
-        owners = self.robot_of_geom[geoms]
-        mine = (owners == robot).any(axis=1)
-        return bool(np.any(mine & (owners >= 0).all(axis=1)))
+        owners = self.robot_of_geom[self.d.contact.geom[: self.d.ncon]]
+        if not others:
+            return bool(np.any((owners == robot).all(axis=1)))
+        return bool(np.any((owners == robot).any(axis=1) & (owners >= 0).all(axis=1)))
 
     def solve(
         self, robot: int, q: np.ndarray, target: Pose, joint_weights: np.ndarray | None = None

@@ -249,9 +249,10 @@ class CorrectiveMoves:
         the arm-only IK from the sensed base. Zero if the IK finds no such arm pose, or if the
         move with it, as the executor believes it (from `believed`, the last move's sensed base
         and arm offset), would make the robot touch itself or another robot as they stand now
-        (`COMPENSATION_CHECKS` configurations along it, and along the robot's next moves while
-        its base stands, `_standing_moves`; an arm held in place over its own chassis while
-        the chassis stands off can): the base error then stays uncorrected."""
+        (`COMPENSATION_CHECKS` configurations along it), or touch itself along its next moves
+        while its base stands (`_standing_moves`; the others will have moved by then): an arm
+        held in place over its own chassis while the chassis stands off can. The base error
+        then stays uncorrected."""
         q_end = np.asarray(path.sample(path.duration), dtype=float)
         start = q_end + seen
         q = self.ik.solve(robot, start, self.ik.gripper_pose(robot, q_end), ARM_ONLY_WEIGHTS)
@@ -259,11 +260,13 @@ class CorrectiveMoves:
         if q is None:
             return out
         arm = np.r_[np.zeros(3), q[3:] - q_end[3:]]
-        lines = [shifted(path, seen + arm, believed)]
-        lines += [shifted(p, seen + arm, seen + arm) for p in self._standing_moves(robot)]
-        for line in filter(None, lines):
+        lines = [(shifted(path, seen + arm, believed), True)]
+        lines += [(shifted(p, seen + arm, seen + arm), False) for p in self._standing_moves(robot)]
+        for line, now in lines:
+            if line is None:
+                continue
             for t in np.linspace(0.0, line.duration, COMPENSATION_CHECKS):
-                if self.ik.touches_robots(robot, np.asarray(line.sample(t))):
+                if self.ik.touches_robots(robot, np.asarray(line.sample(t)), others=now):
                     return out
         return arm
 

@@ -115,3 +115,18 @@ def test_an_arm_only_solve_keeps_the_base_and_reaches_the_gripper_pose(world):
     dp, da = ik.gripper_pose(0, solved).distance(target)
     assert dp < 1e-5 and da < 0.02
     assert np.abs(solved[3:] - q[3:]).max() < 0.05
+
+
+def test_robot_contacts_on_the_scratch_copy(world):
+    """touches_robots: the arm folded onto its own chassis touches itself; a robot driven onto
+    another's base touches it, which only counts with `others`; the world's data is kept."""
+    ik = GripperIK(world)
+    before = world.data.qpos.copy()
+    parked = [robot_configuration(world, i) for i in range(2)]
+    assert not ik.touches_robots(0, parked[0])
+    folded = np.r_[parked[0][:3], 0.486, 2.24, -0.711, 3.009, 2.721]
+    assert ik.touches_robots(0, folded, others=False)
+    onto = np.r_[parked[0][:3], parked[1][3:]]
+    assert ik.touches_robots(1, onto)
+    assert not ik.touches_robots(1, onto, others=False)
+    assert np.array_equal(world.data.qpos, before)

@@ -122,7 +122,7 @@ def test_the_foam_simple_chair_is_built_at_the_real_strength_under_noise(cache):
     assert len(result.fasten_errors) == len(session.world.joint_pairs)
     worst = max(e[2] for e in result.fasten_errors)
     assert 0.0005 < worst < 0.004  # the noise shows, the corrections keep it small
-    assert {kind for _, kind, _ in record.corrections} >= {"grasp", "mate"}
+    assert {kind for _, kind, _ in record.corrections} >= {"grasp", "mate", "way in"}
     assert max(shift for _, _, shift in record.corrections) < 0.03
 
 
