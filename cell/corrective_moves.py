@@ -37,6 +37,9 @@ TOUCH_UP_SETTLE_S = 0.5
 """Simulated time (s) the held assembly settles after a touch-up, before it is sensed again."""
 TOUCH_UPS = 3
 """Most touch-ups (count) after one insertion."""
+TOUCH_UP_CLEARANCE_M = 0.001
+"""A touch-up is checked for robot contacts carried this much (m) further than it moves the
+gripper: room for the sensing noise of the two robots' bases."""
 BASE_MARKER_SPREAD_M = 0.4
 """Distance (m) between the motion-capture markers on a base: the chassis is 0.58 by 0.38 m,
 so markers at its corners are about 0.4 m apart or more; half a millimetre of marker noise
@@ -106,13 +109,20 @@ class CorrectiveMoves:
             return None
         return self._solve(robot, q_end, target, kind)
 
-    def _solve(self, robot: int, q_end: np.ndarray, target: Pose, kind: str):
-        """q - q_end for the configuration near q_end whose gripper is at target, or None."""
+    def _solve(self, robot: int, q_end: np.ndarray, target: Pose, kind: str, clear=False):
+        """q - q_end for the configuration near q_end whose gripper is at target, or None;
+        with `clear` also None where that configuration, as the executor believes it (its
+        sensed base and arm offset) and carried `TOUCH_UP_CLEARANCE_M` further on, would touch
+        a robot as they stand now."""
         shift = float(np.linalg.norm(target.pos - self.ik.gripper_pose(robot, q_end).pos))
         if shift > MAX_CORRECTION_M:
             return None
         q = self.ik.solve(robot, q_end, target)
         if q is None:
+            return None
+        believed = self.base_believed.get(robot, np.zeros(CONFIG_DIM))
+        beyond = (q - q_end) * (1.0 + TOUCH_UP_CLEARANCE_M / max(shift, 1e-9))
+        if clear and self.ik.touches_robots(robot, q_end + beyond + believed):
             return None
         self.corrections.append((robot, kind, shift))
         return q - q_end
@@ -177,7 +187,9 @@ class CorrectiveMoves:
     def _touch_up(self, moves) -> None:
         """After insertions aimed at a mate: sense again and, while the joined part is more
         than `TOUCH_UP_M` from its goal relative to the mate, a short corrective move
-        (`TOUCH_UP_S`, then a settle), at most `TOUCH_UPS` times."""
+        (`TOUCH_UP_S`, then a settle), at most `TOUCH_UPS` times. A touch-up that would put
+        the robot against another one (a palm 3 mm beside a neighbour's, as planned, creeping
+        into it a millimetre per touch-up) is not made: the fasten's tolerance takes the rest."""
         aimed = [mv.robot for mv in moves if mv.robot in self.aim]
         for _ in range(TOUCH_UPS):
             tracks = []
@@ -187,7 +199,7 @@ class CorrectiveMoves:
                 target, off_m = self._aim_target(robot, q_now, *self.aim[robot])
                 if off_m < TOUCH_UP_M:
                     continue
-                dq = self._solve(robot, q_now, target, "touch-up")
+                dq = self._solve(robot, q_now, target, "touch-up", clear=True)
                 if dq is None:
                     continue
                 path = Line.between(q_now, q_now + dq, TOUCH_UP_S)
