@@ -101,9 +101,8 @@ def test_grid_2x2_is_beyond_one_real_arm(cache):
 
 
 SIMPLE_CHAIR_NOISE = ExecutionParams(noise_seed=1, **DEFAULT_NOISE)
-"""The documented default noise (docs/robustness.md) at seed 1, one of the 5 of 10 seeds that
-`bench noise` measures building simple-chair; the others fail on robots touching (seeds 0, 3,
-8, 9) and a fasten 7.1 mm off (seed 2), which docs/robustness.md explains."""
+"""The documented default noise (docs/robustness.md) at seed 1, one of the seeds that `bench
+noise` measures building simple-chair; docs/robustness.md has the others and their failures."""
 
 
 @pytest.mark.slow
