@@ -356,12 +356,13 @@ def measure(stairs2):
 
 
 def test_the_hand_off_gap_is_an_open_finger_distance_memoised(stairs2, measure):
-    """Two robots side by side at y = 0 and y = 0.39 (yaw 0, arms home) do not touch but stand
-    4 mm apart; at y = 0.8 they are beyond the gap, and at x = 3 so far apart that the bounding
+    """Two robots side by side at y = 0 and y = 0.395 (yaw 0, arms home) do not touch (their
+    wheels 9 mm apart keep the 8 mm base clearance) but stand within the 10 mm gap; at y = 0.8
+    they are beyond the gap, and at x = 3 so far apart that the bounding
     spheres answer without MuJoCo."""
     task, checker = stairs2
     gap = HandoffGap.for_checker(task, checker)
-    giver, close, apart = at(0.0, 0.0), at(0.0, 0.39), at(0.0, 0.8)
+    giver, close, apart = at(0.0, 0.0), at(0.0, 0.395), at(0.0, 0.8)
     assert not checker.robots_collide(giver, close)
     assert 0.0 < measure(giver, close) < HANDOFF_GAP_M
     assert gap.distance(giver, close) == pytest.approx(measure(giver, close), abs=1e-9)
@@ -383,13 +384,13 @@ def _domain(*values):
 
 
 def test_algorithm_2_keeps_the_gap_between_giver_and_taker(stairs2):
-    """Hand-checked: the giver (grasp A) at the origin, the takers (grasp B) 4 mm to its side
+    """Hand-checked: the giver (grasp A) at the origin, the takers (grasp B) 9 mm to its side
     or 40 cm further out. Without the gap Algorithm 2 hands over to the first, close taker; with
     it to the far one. With only the close taker it needs an intermediate (grasp C, 80 cm the
     other way), which keeps the gap from both."""
     task, checker = stairs2
     a, b, c = Label("riser1", 0), Label("riser1", 1), Label("riser1", 2)
-    giver, close, far, other = at(0.0, 0.0), at(0.0, 0.39), at(0.0, 0.8), at(0.0, -0.8)
+    giver, close, far, other = at(0.0, 0.0), at(0.0, 0.395), at(0.0, 0.8), at(0.0, -0.8)
     site = _Site(task.handoff, "test")
     gap, none = HandoffGap.for_checker(task, checker), HandoffGap(task, gap=0.0)
     domain = _domain((a, giver), (b, close), (b, far))
@@ -443,7 +444,7 @@ def test_verification_rejects_a_giver_and_taker_closer_than_the_gap(stairs2, reg
         links[lid] = dataclasses.replace(link, handoffs=(step,))
         return verify_plan(dataclasses.replace(plan, links=tuple(links)), task, checker)
 
-    problems = with_step(at(0.0, 0.0), at(0.0, 0.39))
+    problems = with_step(at(0.0, 0.0), at(0.0, 0.395))
     assert any("closer than the hand-off gap of 10 mm" in p for p in problems), problems
     assert not any("giver and taker collide" in p for p in problems)
     problems = with_step(at(0.0, 0.0), at(0.0, 0.8))

@@ -62,7 +62,7 @@ def test_way_out_drives_straight_away_from_a_neighbour(planned):
     scheduler = Scheduler(task, session.checker, seed=0)
     configs = np.array(scheduler.spots, dtype=float)
     configs[0, :3] = (0.0, 0.0, 0.0)
-    configs[1, :3] = (0.0, 0.39, 0.0)  # side by side, 0.386 m wide over the wheels: 4 mm apart
+    configs[1, :3] = (0.0, 0.395, 0.0)  # side by side, 0.386 m wide over the wheels: 9 mm apart
     state = CellState.initial(task, configs)
     roomy = scheduler.nearby.roomy
     assert not roomy(state, 0, configs[0])
