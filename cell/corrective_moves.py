@@ -217,8 +217,10 @@ class CorrectiveMoves:
         error, drawn anew (`base_noise_m`, `_deg`) for a move that drives the base, blended in
         over the move from the last one, and kept while the base stands (a touch-up,
         `drives=False`, or an arm-only move). The executor does not know the error; with
-        `compensate_base` it senses the base where it stops (`_sense_base`) and the arm makes
-        up for what it sensed (`_compensation`), blended in with the error."""
+        `compensate_base` motion capture tracks the base (`_sense_base`) and the arm makes up
+        for the deviation it sees (`_compensation`) as the deviation builds up over the move:
+        both are blended in together, as a controller reading the base's pose every frame
+        would do."""
         if self.p.base_noise_m <= 0 and self.p.base_noise_deg <= 0:
             return path
         before = self.base_error.get(robot, np.zeros(CONFIG_DIM))
@@ -243,11 +245,11 @@ class CorrectiveMoves:
         return out
 
     def _sense_base(self, error: np.ndarray) -> np.ndarray:
-        """The base's tracking error (x, y in m, yaw in rad) as motion capture reports it
-        where the base stops: `sensor_noise_m` per axis on x and y, and on yaw the noise those
-        markers give over the chassis, `sensor_noise_m / BASE_MARKER_SPREAD_M` (the parts'
-        `sensor_noise_deg` is the same marker noise over a part's 10 cm). One reading per
-        stop, kept while the base stands, so corrections made while it stands agree."""
+        """The base's tracking error (x, y in m, yaw in rad) as motion capture reports it:
+        `sensor_noise_m` per axis on x and y, and on yaw the noise those markers give over the
+        chassis, `sensor_noise_m / BASE_MARKER_SPREAD_M` (the parts' `sensor_noise_deg` is the
+        same marker noise over a part's 10 cm). One noise draw per stop, kept while the base
+        stands, so corrections made while it stands agree."""
         noise = self.p.sensor_noise_m
         seen = np.asarray(error[:3], dtype=float).copy()
         if noise > 0:
