@@ -89,9 +89,8 @@ def test_stairs_2_is_built(stairs):
 
 
 SIMPLE_CHAIR_NOISE = ExecutionParams(noise_seed=1, **DEFAULT_NOISE)
-"""The documented default noise (docs/robustness.md) at seed 1, one of the 5 of 10 seeds that
-`bench noise` measures building simple-chair; the others fail on robots touching (seeds 0, 3,
-8, 9) and a fasten 7.1 mm off (seed 2), which docs/robustness.md explains."""
+"""The documented default noise (docs/robustness.md) at seed 1, one of the seeds that `bench
+noise` measures building simple-chair; docs/robustness.md has the others and their failures."""
 
 
 @pytest.mark.slow
@@ -110,7 +109,7 @@ def test_the_foam_simple_chair_is_built_at_the_real_strength_under_noise(cache):
     assert len(result.fasten_errors) == len(session.world.joint_pairs)
     worst = max(e[2] for e in result.fasten_errors)
     assert 0.0005 < worst < 0.004  # the noise shows, the corrections keep it small
-    assert {kind for _, kind, _ in record.corrections} >= {"grasp", "mate"}
+    assert {kind for _, kind, _ in record.corrections} >= {"grasp", "mate", "way in"}
     assert max(shift for _, _, shift in record.corrections) < 0.03
 
 
