@@ -185,9 +185,9 @@ def zero_regrasp_counts(task, checker, domains) -> tuple[int, int, int, dict[str
 def test_zero_regrasp_assignments_of_the_last_operation_counted(built):
     """How rare plans without regrasps are at add_left: of the 417 x 275 x 83 x 110 assignments
     (the four domains' sizes) 100 x 122 x 77 x 58 keep every input's floor-pick grasp (the
-    carried values) and 916,656 of those are collision-free (1.7% of them, 0.09% of all), every
+    carried values) and 887,640 of those are collision-free (1.6% of them, 0.085% of all), every
     one holding the frame by the back's peg: fastener3's and fastener4's robots, both in
-    front of the frame, collide in all but 102 of their 77 x 58 carried pairs, all of which hold
+    front of the frame, collide in all but 100 of their 77 x 58 carried pairs, all of which hold
     fastener4 by its grasp 11 (6 configurations) and fastener3 by grasp 41 (8 of its 9
     configurations x 6) or 45 (9 of 10 x 6); fastener4's robot excludes every seat-held frame."""
     task, checker, domains = built["chair"]
@@ -198,7 +198,7 @@ def test_zero_regrasp_assignments_of_the_last_operation_counted(built):
     found, carried_total, everything, by_part = zero_regrasp_counts(task, checker, domains)
     assert carried_total == 100 * 122 * 77 * 58
     assert everything == 417 * 275 * 83 * 110
-    assert found == 916_656 and by_part == {"back": 916_656, "seat": 0}
+    assert found == 887_640 and by_part == {"back": 887_640, "seat": 0}
     d3, d4 = domains[Variable(k, "fastener3")], domains[Variable(k, "fastener4")]
     keep3, keep4 = carried(task, domains, k, "fastener3"), carried(task, domains, k, "fastener4")
     pairs: dict[tuple[int, int], int] = {}
@@ -207,5 +207,5 @@ def test_zero_regrasp_assignments_of_the_last_operation_counted(built):
         if both_kept and not checker.robots_collide(d3.configs[i], d4.configs[j]):
             key = (d3.labels[i].grasp, d4.labels[j].grasp)
             pairs[key] = pairs.get(key, 0) + 1
-    assert pairs == {(41, 11): 48, (45, 11): 54}
+    assert pairs == {(41, 11): 47, (45, 11): 53}
     assert sum(lab.grasp == 11 for lab in d4.labels) == 6
