@@ -57,10 +57,10 @@ chair needs two regrasps.
 
 Why the plan without regrasps is rare (tests/test_chair.py counts it): fastener3's and
 fastener4's robots both stand in front of the frame, and their configurations collide in all
-but 102 of the 77 x 58 pairs in which both keep a floor-pick grasp; those 102 pairs all hold
+but 100 of the 77 x 58 pairs in which both keep a floor-pick grasp; those 100 pairs all hold
 fastener4 by one grasp (grasp 11, 6 of its 110 configurations at add_left) and fastener3 by
-two of its seven floor-pick grasps. Of the last operation's 1.05e9 assignments, 916,656
-(0.09%) are collision-free and keep every input's grasp. Pegs 8 mm further from the web (95
+two of its seven floor-pick grasps. Of the last operation's 1.05e9 assignments, 887,640
+(0.085%) are collision-free and keep every input's grasp. Pegs 8 mm further from the web (95
 mm) or fastener4 1 cm further back (OPEN_FASTENER4_X 0.052) leave none.
 Without fastener4 (simple-chair) the seat's robot can carry the frame on: a plan without
 regrasps exists too.
