@@ -136,7 +136,7 @@ def test_plan_with_motions_saves_every_timed_path_and_the_planner(motion_plan):
     assert data["format"] == PLAN_FORMAT == "assembly-cell-plan/2"
     assert data["motion_planner"] == report["motion_planner"] == "rrt"
     motions = data["motions"]
-    assert len(motions["moves"]) == 20  # stairs-1's schedule, measured (18 with the narrower model)
+    assert len(motions["moves"]) == 19  # measured (20 before the 8 mm base clearance)
     kinds = {s["type"] for s in motions["steps"]}
     assert {"move", "grip", "release", "fasten"} <= kinds
     for step in motions["steps"]:
@@ -156,7 +156,7 @@ def test_execute_replays_saved_motions_without_calling_ompl(motion_plan, monkeyp
     assert main(["execute", str(plan), "--quiet", "--report", str(report)]) == 0
     rep = json.loads(report.read_text())
     assert rep["execution"]["success"] and rep["motion_planner"] == "rrt"
-    assert rep["execution"]["moves"] == 20
+    assert rep["execution"]["moves"] == 19
     assert rep["timings"]["motion_s"] == 0.0  # nothing planned in this command
 
 
