@@ -68,6 +68,11 @@ class GripperIK:
         self.robot_of_geom = np.full(self.m.ngeom, -1)
         for i, r in enumerate(world.robots):
             self.robot_of_geom[np.asarray(r.geom_ids)] = i
+        solid = (self.m.geom_contype != 0) | (self.m.geom_conaffinity != 0)
+        self.solid_geoms = [
+            np.asarray(r.geom_ids)[solid[np.asarray(r.geom_ids)]] for r in world.robots
+        ]
+        self.fromto = np.zeros(6)
 
     def gripper_pose(self, robot: int, q: np.ndarray) -> Pose:
         """World pose of robot's arm_link_5 at configuration q (others as in the world)."""
@@ -86,6 +91,28 @@ class GripperIK:
         if not others:
             return bool(np.any((owners == robot).all(axis=1)))
         return bool(np.any((owners == robot).any(axis=1) & (owners >= 0).all(axis=1)))
+
+    def clearance(self, robot: int, q: np.ndarray, reach_m: float) -> tuple[float, np.ndarray]:
+        """The distance (m, negative when they overlap) from robot at configuration q to the
+        nearest other robot as the world stands now, and the unit vector pointing away from
+        that robot at the nearest pair of geoms (zero when none is within `reach_m`, whose
+        distance is then reported as `reach_m`): MuJoCo's geom distances on the scratch copy."""
+        self.gripper_pose(robot, q)
+        best, away = reach_m, np.zeros(3)
+        others = [g for i, gs in enumerate(self.solid_geoms) if i != robot for g in gs]
+        for own in self.solid_geoms[robot]:
+            for other in others:
+                dist = mujoco.mj_geomDistance(
+                    self.m, self.d, int(own), int(other), reach_m, self.fromto
+                )
+                if dist >= best:
+                    continue
+                towards = self.fromto[3:] - self.fromto[:3]
+                if abs(dist) < 1e-9 or not np.linalg.norm(towards) > 0:
+                    continue
+                best, away = dist, -towards / dist
+                away /= np.linalg.norm(away)
+        return float(best), away
 
     def solve(
         self, robot: int, q: np.ndarray, target: Pose, joint_weights: np.ndarray | None = None

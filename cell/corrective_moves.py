@@ -44,10 +44,27 @@ BASE_MARKER_SPREAD_M = 0.4
 """Distance (m) between the motion-capture markers on a base: the chassis is 0.58 by 0.38 m,
 so markers at its corners are about 0.4 m apart or more; half a millimetre of marker noise
 over them turns the sensed base by about 0.07 degrees."""
+KEEP_CLEAR_M = 0.002
+"""An aimed insertion (a move aimed at its mate, a way in, a touch-up) keeps its robot, as the
+executor believes it stands, this far (m) from the other robots where they stand: the plans
+leave 3 mm between arms, and the belief of its own base and the sensed neighbour are each about
+half a millimetre off (the palms of simple-chair's seat and fastener2 holders, 3.3 mm apart in
+the plan, met when the fastener's aim drew its palm 2.4 mm towards the seat holder's)."""
+MAX_TRADE_M = 0.0025
+"""The most (m) an aimed insertion's gripper goal is moved off its aim, away from a neighbour,
+to keep `KEEP_CLEAR_M`: half the fasten's 5 mm tolerance, the other half left for the errors
+the aim does not see."""
+TRADE_STEPS = 4
+"""Most re-solutions (count) of the IK while an aim is traded for clearance: each moves the
+goal by the clearance missing at the nearest pair of geoms."""
 COMPENSATION_CHECKS = 12
 """Configurations (count, evenly in time, both ends included) along a move at which the
 base compensation is checked for robot contacts: the moves are the plan's, so only the
 compensation's few millimetres are new."""
+
+
+AIMED = frozenset({"mate", "way in", "touch-up"})
+"""Kinds of correction that aim a held part at its mate next to the robots it joins."""
 
 
 class CorrectiveMoves:
@@ -121,11 +138,39 @@ class CorrectiveMoves:
         if q is None:
             return None
         believed = self.base_believed.get(robot, np.zeros(CONFIG_DIM))
+        if kind in AIMED:
+            q = self._keep_clear(robot, q, target, believed)
         beyond = (q - q_end) * (1.0 + TOUCH_UP_CLEARANCE_M / max(shift, 1e-9))
         if clear and self.ik.touches_robots(robot, q_end + beyond + believed):
             return None
         self.corrections.append((robot, kind, shift))
         return q - q_end
+
+    def _keep_clear(self, robot: int, q: np.ndarray, target: Pose, believed: np.ndarray):
+        """The aimed configuration q, or, where the robot there (as believed: plus `believed`)
+        would come within `KEEP_CLEAR_M` of another robot as it stands now, the configuration
+        whose gripper goal is moved off `target` away from that robot by the clearance missing
+        (re-solved up to `TRADE_STEPS` times, the goal never more than `MAX_TRADE_M` off): aim
+        traded for clearance while the misalignment it costs stays inside the fasten's
+        tolerance. The trade is recorded as a "clearance" correction (how far the goal moved)."""
+        goal = target
+        for _ in range(TRADE_STEPS):
+            dist, away = self.ik.clearance(robot, q + believed, KEEP_CLEAR_M)
+            if dist >= KEEP_CLEAR_M:
+                break
+            pos = goal.pos + away * (KEEP_CLEAR_M - dist)
+            off = pos - target.pos
+            if np.linalg.norm(off) > MAX_TRADE_M:
+                pos = target.pos + off * (MAX_TRADE_M / np.linalg.norm(off))
+            moved = self.ik.solve(robot, q, Pose(pos, goal.quat))
+            if moved is None or np.allclose(pos, goal.pos):
+                break
+            goal, q = Pose(pos, goal.quat), moved
+        if goal is not target:
+            self.corrections.append(
+                (robot, "clearance", float(np.linalg.norm(goal.pos - target.pos)))
+            )
+        return q
 
     def _slide_after(self, move: Move) -> Move | None:
         """The robot's slide in that follows this move in the next step, if there is one."""
@@ -266,7 +311,9 @@ class CorrectiveMoves:
         (`COMPENSATION_CHECKS` configurations along it), or touch itself along its next moves
         while its base stands (`_standing_moves`; the others will have moved by then): an arm
         held in place over its own chassis while the chassis stands off can. The base error
-        then stays uncorrected."""
+        then stays uncorrected, unless the uncorrected move would touch as well: then the
+        compensated one, which keeps the plan's clearances, is the better of the two (a slide
+        in past a neighbour's palm, its base drifting by 3 mm at the palm, would meet it)."""
         q_end = np.asarray(path.sample(path.duration), dtype=float)
         start = q_end + seen
         q = self.ik.solve(robot, start, self.ik.gripper_pose(robot, q_end), ARM_ONLY_WEIGHTS)
@@ -274,15 +321,26 @@ class CorrectiveMoves:
         if q is None:
             return out
         arm = np.r_[np.zeros(3), q[3:] - q_end[3:]]
-        lines = [(shifted(path, seen + arm, believed), True)]
-        lines += [(shifted(p, seen + arm, seen + arm), False) for p in self._standing_moves(robot)]
+        if self._clear_with(robot, path, seen + arm, believed) or not self._clear_with(
+            robot, path, seen, believed
+        ):
+            return arm
+        return out
+
+    def _clear_with(self, robot: int, path, offset: np.ndarray, believed: np.ndarray) -> bool:
+        """Whether the move with the base error and arm offset `offset` (8) blended in from
+        `believed`, as the executor believes it, keeps the robot off itself and the other
+        robots as they stand now (`COMPENSATION_CHECKS` configurations along it), and off
+        itself along its next moves while its base stands (`_standing_moves`)."""
+        lines = [(shifted(path, offset, believed), True)]
+        lines += [(shifted(p, offset, offset), False) for p in self._standing_moves(robot)]
         for line, now in lines:
             if line is None:
                 continue
             for t in np.linspace(0.0, line.duration, COMPENSATION_CHECKS):
                 if self.ik.touches_robots(robot, np.asarray(line.sample(t)), others=now):
-                    return out
-        return arm
+                    return False
+        return True
 
     def _standing_moves(self, robot: int) -> list:
         """The robot's planned moves after the current step up to and including the next
