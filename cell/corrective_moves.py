@@ -57,6 +57,8 @@ the aim does not see."""
 TRADE_STEPS = 4
 """Most re-solutions (count) of the IK while an aim is traded for clearance: each moves the
 goal by the clearance missing at the nearest pair of geoms."""
+TRADE_STEP_MIN_M = 1e-6
+"""A trade step moving the goal less than this (m) is not made: the cap is reached."""
 COMPENSATION_CHECKS = 12
 """Configurations (count, evenly in time, both ends included) along a move at which the
 base compensation is checked for robot contacts: the moves are the plan's, so only the
@@ -162,8 +164,10 @@ class CorrectiveMoves:
             off = pos - target.pos
             if np.linalg.norm(off) > MAX_TRADE_M:
                 pos = target.pos + off * (MAX_TRADE_M / np.linalg.norm(off))
+            if np.linalg.norm(pos - goal.pos) < TRADE_STEP_MIN_M:
+                break
             moved = self.ik.solve(robot, q, Pose(pos, goal.quat))
-            if moved is None or np.allclose(pos, goal.pos):
+            if moved is None:
                 break
             goal, q = Pose(pos, goal.quat), moved
         if goal is not target:
