@@ -130,3 +130,23 @@ def test_robot_contacts_on_the_scratch_copy(world):
     assert ik.touches_robots(1, onto)
     assert not ik.touches_robots(1, onto, others=False)
     assert np.array_equal(world.data.qpos, before)
+
+
+def test_clearance_to_the_nearest_robot_on_the_scratch_copy(world):
+    """clearance: robot 1 driven beside robot 0 at the same yaw, its chassis (0.57 m long) 5 mm
+    past robot 0's centre plus 0.57 m, is 5 mm from it and pointed away along +x; 10 mm nearer
+    it overlaps by 5 mm (negative), still pointed away; beyond the reach it reports the reach
+    and no direction; the world's data is kept."""
+    ik = GripperIK(world)
+    before = world.data.qpos.copy()
+    q0 = robot_configuration(world, 0)
+    beside = q0 + np.r_[0.575, np.zeros(7)]
+    dist, away = ik.clearance(1, beside, 0.01)
+    assert dist == pytest.approx(0.005, abs=1e-9)
+    np.testing.assert_allclose(away, [1.0, 0.0, 0.0], atol=1e-9)
+    dist, away = ik.clearance(1, beside - np.r_[0.01, np.zeros(7)], 0.01)
+    assert dist == pytest.approx(-0.005, abs=1e-9)
+    np.testing.assert_allclose(away, [1.0, 0.0, 0.0], atol=1e-9)
+    dist, away = ik.clearance(1, beside + np.r_[0.01, np.zeros(7)], 0.01)
+    assert dist == 0.01 and not away.any()
+    assert np.array_equal(world.data.qpos, before)
