@@ -165,17 +165,32 @@ def holders_can_hold(
     holder's arm is checked with the whole weight when its domain is built).
 
     The one stability decision of the planners."""
-    if not labels or len(set(labels)) != len(labels):
+    shares = wrist_shares(task, assembly, labels, world_T_goal, torque_limit)
+    if shares is None:
         return False
+    if effort_fraction is None or configs is None or len(labels) < 2:
+        return True
+    return bool(arm_loads(configs, *shares).max() <= effort_fraction)
+
+
+def wrist_shares(
+    task: Task,
+    assembly: str,
+    labels: Sequence[Label],
+    world_T_goal: Pose,
+    torque_limit: float = GRIPPER_TORQUE_LIMIT,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """The half of `holders_can_hold` that needs no configurations: None unless the grasps
+    are distinct and every share's moment is within `torque_limit`; else the shares' forces
+    (k, 3), moments (k, 3) and TCP points (k, 3), in `labels` order, for `arm_loads`."""
+    if not labels or len(set(labels)) != len(labels):
+        return None
     mass, com = world_com(task, assembly, world_T_goal)
     points = tcp_points(task, labels, world_T_goal)
     forces, moments = _shares_batch(points[None], com, mass * GRAVITY, LOAD_SHARE_LENGTH)
     if not _decide(moments, torque_limit)[0]:
-        return False
-    if effort_fraction is None or configs is None or len(labels) < 2:
-        return True
-    loads = arm_loads(configs, forces[0], moments[0], points)
-    return bool(loads.max() <= effort_fraction)
+        return None
+    return forces[0], moments[0], points
 
 
 def arm_loads(configs, forces, moments, points) -> np.ndarray:

@@ -51,12 +51,7 @@ from assembly_cell.planners.grasp.domains import (
 )
 from assembly_cell.planners.grasp.exact import exact
 from assembly_cell.planners.grasp.handoff_gap import HandoffGap
-from assembly_cell.planners.grasp.holders import (
-    arm_loads,
-    holders_can_hold,
-    load_shares,
-    tcp_points,
-)
+from assembly_cell.planners.grasp.holders import arm_loads, holders_can_hold, wrist_shares
 from assembly_cell.planners.grasp.naive import naive
 from assembly_cell.planners.grasp.plan_file import (
     HandoffStep,
@@ -134,16 +129,12 @@ def build_problem(
     wrists: dict[tuple, tuple | None] = {}  # per pair of grasps: the shares, None if unstable
 
     def shares(op: int, assembly: str, labels: tuple[Label, Label]) -> tuple | None:
-        """holders_can_hold's wrist half, once per pair of grasps (it needs no
-        configurations), with the shares its arm half needs (forces, moments, TCP points)."""
+        """holders_can_hold's wrist half (`wrist_shares`), once per pair of grasps: it needs
+        no configurations, and its shares are what the arm half needs."""
         key = (op, assembly, labels)
         if key not in wrists:
             pose = task.sequence[op].world_T_goal
-            wrists[key] = None
-            if holders_can_hold(task, assembly, labels, pose, None, torque_limit):
-                found = load_shares(task, assembly, labels, pose)
-                forces, moments = [s.force for s in found], [s.moment for s in found]
-                wrists[key] = (forces, moments, tcp_points(task, labels, pose))
+            wrists[key] = wrist_shares(task, assembly, labels, pose, torque_limit)
         return wrists[key]
 
     def collides(va: Variable, i: int, vb: Variable, j: int) -> bool:
