@@ -37,7 +37,6 @@ import numpy as np
 
 from assembly_cell.cell import kinematics, statics
 from assembly_cell.cell.kinematics import grasp_configurations_batch
-from assembly_cell.cell.statics import ArmStatics
 from assembly_cell.planners.grasp import holders as holders_module
 from assembly_cell.planners.grasp.csp import Label, Variable
 from assembly_cell.planners.grasp.holders import (
@@ -234,7 +233,7 @@ def holding_configurations(
     stats: dict = dict.fromkeys(DomainStats.__dataclass_fields__, 0)
     mass_com = assembly_mass_com(task, assembly)
     stats["mass_kg"], goal_com = mass_com
-    arm = _arm_statics()
+    arm = arm_statics()
     stats["torque_limit"] = params.torque_limit
     stats["holders"] = holders
     unstable: list[float] = []
@@ -388,11 +387,6 @@ def label_torque(
 
 HANDOFF_FLOOR_CLEARANCE = 0.03
 """An assembly held for a hand-off keeps this much room (m) under its lowest point."""
-
-
-def _arm_statics() -> ArmStatics:
-    """One static-torque model of the robot per process (shared with the holders' check)."""
-    return arm_statics()
 
 
 def _variable_rng(params: DomainParams, *key) -> np.random.Generator:
