@@ -104,18 +104,14 @@ class NearbyPoses:
         first = cartesian_waypoints(q, unstuck[0])
         if first is None:
             return None
-        for reach in self.p.lift_reach_m:
-            for h in (d, 1.5 * d, 0.6 * d):
-                target = Pose(tcp.pos + np.r_[reach * out, h], tcp.quat)
-                for option in shifted_options(q, target):
-                    if not valid(option):
-                        continue
-                    line = cartesian_waypoints(unstuck[0], option)
-                    if line is None:
-                        continue
-                    rest = polyline_valid(list(line), valid, self.p.fine_resolution)
-                    if rest is not None:
-                        return np.concatenate([first, rest[1:]])
+        targets = (
+            Pose(tcp.pos + np.r_[reach * out, h], tcp.quat)
+            for reach in self.p.lift_reach_m
+            for h in (d, 1.5 * d, 0.6 * d)
+        )
+        rest = self._straight_line(unstuck[0], q, targets, valid)
+        if rest is not None:
+            return np.concatenate([first, rest[1:]])
         slide = self.slide_out_path(unstuck[0], np.r_[out, 0.0], valid)
         return None if slide is None else np.concatenate([first, slide[1:]])
 
@@ -141,13 +137,30 @@ class NearbyPoses:
                 return None
             pieces.append(leg[1:])
             here = leg[-1]
-            for h in (d, 1.5 * d, 0.6 * d, 0.3 * d):
-                up = Pose(target.pos + (0.0, 0.0, h), tcp.quat)
-                for option in shifted_options(here, up):
-                    rise = cartesian_waypoints(here, option)
-                    rest = None if rise is None else polyline_valid(list(rise), valid, res)
-                    if rest is not None:
-                        return np.concatenate([*pieces, rest[1:]])
+            ups = (
+                Pose(target.pos + (0.0, 0.0, h), tcp.quat) for h in (d, 1.5 * d, 0.6 * d, 0.3 * d)
+            )
+            rest = self._straight_line(here, here, ups, valid)
+            if rest is not None:
+                return np.concatenate([*pieces, rest[1:]])
+        return None
+
+    def _straight_line(self, start: np.ndarray, near: np.ndarray, targets, valid):
+        """Waypoints of the first straight TCP line from configuration `start` to an IK option
+        (near `near`, base unchanged) of one of `targets`, in their order, valid throughout at
+        the fine resolution; None if there is none."""
+        for target in targets:
+            for option in shifted_options(near, target):
+                if not valid(option):
+                    continue
+                line = cartesian_waypoints(start, option)
+                rest = (
+                    None
+                    if line is None
+                    else polyline_valid(list(line), valid, self.p.fine_resolution)
+                )
+                if rest is not None:
+                    return rest
         return None
 
     def lift_pose(self, state: CellState, robot: int, q: np.ndarray) -> np.ndarray | None:
