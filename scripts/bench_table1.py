@@ -10,6 +10,8 @@ import os
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from assembly_cell.scenarios.builtin import builtin_task
+from assembly_cell.scenarios.errors import InputError
 from assembly_cell.scripts.bench_sweep import (
     BenchOutput,
     Report,
@@ -45,9 +47,12 @@ def table1_specs(
     time_limit: float | None,
     patience: float | None,
     torque_limit: float | None = None,
+    tasks: Sequence[str] = TABLE1_TASKS,
 ) -> list[RunSpec]:
-    """Both planners on both chairs, seeds 0..runs-1 (the seed shuffles the domains)."""
+    """Both planners on each of `tasks` (default the two chairs), seeds 0..runs-1 (the seed
+    shuffles the domains)."""
     check_runs(runs)
+    check_tasks(tasks)
     return [
         RunSpec(
             task,
@@ -57,7 +62,7 @@ def table1_specs(
             patience if planner == "anytime" else None,
             torque_limit=torque_limit,
         )
-        for task in TABLE1_TASKS
+        for task in tasks
         for planner in PLANNERS
         for seed in range(runs)
     ]
@@ -84,6 +89,14 @@ TABLE1_COLUMNS = (
     "paper_timeouts",
     "torque_limit_n_m",
 )
+
+
+def check_tasks(tasks: Sequence[str]) -> None:
+    """One clear InputError for an empty or unknown task list (built-in tasks only)."""
+    if not tasks:
+        raise InputError("table1 needs at least one task (e.g. --tasks simple-chair,chair)")
+    for task in tasks:
+        builtin_task(task)
 
 
 def table1_rows(records: Mapping[str, Mapping], specs: Sequence[RunSpec], time_limit):
@@ -236,10 +249,11 @@ def table1(
     run_one: RunFn = plan_run,
     progress: Progress | bool | None = None,
     torque_limit: float | None = None,
+    tasks: Sequence[str] = TABLE1_TASKS,
 ) -> BenchOutput:
-    """Table 1: naive and anytime on Simple Chair and Chair; files table1.{txt,csv,json}
-    (table1-torque<N>.* with a torque limit other than the default)."""
-    specs = table1_specs(runs, time_limit, patience, torque_limit)
+    """Table 1: naive and anytime on `tasks` (default Simple Chair and Chair); files
+    table1.{txt,csv,json} (table1-torque<N>.* with a torque limit other than the default)."""
+    specs = table1_specs(runs, time_limit, patience, torque_limit, tasks)
 
     def render(records: Mapping[str, Mapping[str, Any]]) -> Report:
         rows = table1_rows(records, specs, time_limit)

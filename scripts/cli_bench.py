@@ -124,7 +124,9 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.time_limit is not None:
         common["time_limit"] = _limit(args.time_limit)
     if which == "table1":
-        out = table1(patience=args.patience, **common)
+        out = table1(
+            patience=args.patience, **common, **({"tasks": args.tasks} if args.tasks else {})
+        )
     elif which == "table2":
         out = table2(
             **_given(stairs=args.stairs, grids=args.grids, checkpoints=args.checkpoints),
@@ -186,7 +188,8 @@ def add_bench_parser(sub) -> None:
         "--tasks",
         type=lambda text: [t for t in text.split(",") if t],
         default=None,
-        help="noise: built-in tasks (default simple-chair,chair,stairs-3)",
+        help="table1: built-in tasks (default simple-chair,chair; e.g. chair-regrasp); "
+        "noise: built-in tasks (default simple-chair,chair,stairs-3)",
     )
     add_noise_options(p, seed=False)
     p.add_argument("--quiet", action="store_true")

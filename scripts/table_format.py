@@ -16,7 +16,11 @@ from assembly_cell.scenarios.grasps import GRIPPER_TORQUE_LIMIT
 from assembly_cell.scripts.paper_figures import PAPER_RUNS_TABLE1
 
 PLANNER_TITLES = {"naive": "Naive CSP", "anytime": "Our planner"}
-TASK_TITLES = {"simple-chair": "Simple Chair", "chair": "Chair (Fig. 5a)"}
+TASK_TITLES = {
+    "simple-chair": "Simple Chair",
+    "chair": "Chair (Fig. 5a)",
+    "chair-regrasp": "Chair, no 0-regrasp plan",
+}
 
 
 def format_rows(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:

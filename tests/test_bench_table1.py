@@ -71,3 +71,28 @@ def test_table1_specs_give_patience_to_the_anytime_planner_only():
     assert {s.torque_limit for s in specs} == {None}
     with pytest.raises(InputError):
         table1(runs=0, run_one=fake_run)
+
+
+def test_table1_runs_the_tasks_it_is_given(tmp_path):
+    out = table1(
+        runs=2,
+        time_limit=LIMIT,
+        patience=1.0,
+        jobs=1,
+        out_dir=tmp_path,
+        run_one=fake_run,
+        tasks=("chair-regrasp",),
+    )
+    rows = json.loads(out.files["json"].read_text())["rows"]
+    assert [(r["task"], r["planner"]) for r in rows] == [
+        ("chair-regrasp", "naive"),
+        ("chair-regrasp", "anytime"),
+    ]
+    assert rows[1]["regrasps_histogram"] == {"0": 1, "1": 1}
+    assert "Chair, no 0-regrasp plan" in out.text and "0: 8, 1: 40" not in out.text
+
+
+@pytest.mark.parametrize("tasks, needle", [((), "at least one task"), (("sofa",), "sofa")])
+def test_table1_refuses_unknown_or_no_tasks(tasks, needle):
+    with pytest.raises(InputError, match=needle):
+        table1_specs(1, 10.0, 1.0, tasks=tasks)

@@ -209,3 +209,28 @@ def test_zero_regrasp_assignments_of_the_last_operation_counted(built):
             pairs[key] = pairs.get(key, 0) + 1
     assert pairs == {(41, 11): 47, (45, 11): 53}
     assert sum(lab.grasp == 11 for lab in d4.labels) == 6
+
+
+def test_fastener3_and_fastener4_regrasp_together_or_not_at_all(built):
+    """Why the chair has no plan with one regrasp at its fasteners: at add_left fastener3's
+    and fastener4's robots are compatible in 100 of the 77 x 58 pairs where both keep their
+    floor-pick grasp (the zero-regrasp pairs), in all 6 x 52 pairs where both were regrasped,
+    and in none where only one of them was (both kept grasps stand in front of the frame, the
+    regrasped ones at its low right side, and a kept and a regrasped one share a place)."""
+    task, checker, domains = built["chair"]
+    k = len(task.sequence) - 1
+    d3, d4 = domains[Variable(k, "fastener3")], domains[Variable(k, "fastener4")]
+    keep3, keep4 = carried(task, domains, k, "fastener3"), carried(task, domains, k, "fastener4")
+    blocks: dict[tuple[bool, bool], list[int]] = {}
+    for i, j in itertools.product(range(len(d3)), range(len(d4))):
+        key = (d3.labels[i] in keep3, d4.labels[j] in keep4)
+        free = not checker.robots_collide(d3.configs[i], d4.configs[j])
+        counts = blocks.setdefault(key, [0, 0])
+        counts[0] += free
+        counts[1] += 1
+    assert blocks == {
+        (True, True): [100, 77 * 58],
+        (True, False): [0, 77 * 52],
+        (False, True): [0, 6 * 58],
+        (False, False): [6 * 52, 6 * 52],
+    }

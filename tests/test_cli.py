@@ -272,6 +272,9 @@ def test_bench_tables_keep_their_own_defaults_unless_given(monkeypatch, tmp_path
     assert calls[0]["patience"] == 15.0 and calls[0]["torque_limit"] is None
     assert main([*base, "--runs", "3", "--time-limit", "0"]) == 0
     assert calls[1]["runs"] == 3 and calls[1]["time_limit"] is None
+    assert "tasks" not in calls[1]
+    assert main([*base, "--tasks", "chair-regrasp,chair"]) == 0
+    assert calls[2]["tasks"] == ["chair-regrasp", "chair"]
     calls = _capture(monkeypatch, bench_table2, "table2", out)
     assert main(["bench", "table2", "--out-dir", str(tmp_path), "--stairs", "3", "--quiet"]) == 0
     assert calls[0]["stairs"] == [3] and "grids" not in calls[0] and "checkpoints" not in calls[0]
