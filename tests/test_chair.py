@@ -212,11 +212,11 @@ def test_zero_regrasp_assignments_of_the_last_operation_counted(built):
 
 
 def test_fastener3_and_fastener4_regrasp_together_or_not_at_all(built):
-    """Why the chair has no plan with one regrasp at its fasteners: at add_left fastener3's
-    and fastener4's robots are compatible in 100 of the 77 x 58 pairs where both keep their
-    floor-pick grasp (the zero-regrasp pairs), in all 6 x 52 pairs where both were regrasped,
-    and in none where only one of them was (both kept grasps stand in front of the frame, the
-    regrasped ones at its low right side, and a kept and a regrasped one share a place)."""
+    """Why no assignment of add_left needs a regrasp of one bracket alone: fastener3's and
+    fastener4's robots are compatible in 100 of the 77 x 58 pairs where both hold a grasp they
+    can keep from the floor (the zero-regrasp pairs), in all 6 x 52 pairs where both hold one
+    they cannot, and in none of the mixed pairs (a kept and a regrasped grasp's robots stand in
+    the same place, in front of the frame or at its low right side)."""
     task, checker, domains = built["chair"]
     k = len(task.sequence) - 1
     d3, d4 = domains[Variable(k, "fastener3")], domains[Variable(k, "fastener4")]

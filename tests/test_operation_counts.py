@@ -56,7 +56,7 @@ def test_add_seat_counts_agree_with_brute_force(chair):
 
 def test_add_left_has_one_regrasp_only_by_regrasping_the_frame(chair):
     """The chair's last operation: 887,640 of 4,249,800 collision-free assignments keep every
-    input's grasp; the only ones with one regrasp regrasp the frame (docs/results-table1.md)."""
+    input's grasp; the only ones that allow one regrasp but not none regrasp the frame."""
     task, checker, domains = chair
     counts = count_operation(task, checker, domains, index(task, "add_left"))
     assert counts.inputs == ("seat_frame", "left_side", "fastener3", "fastener4")
