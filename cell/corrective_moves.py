@@ -65,7 +65,7 @@ base compensation is checked for robot contacts: the moves are the plan's, so on
 compensation's few millimetres are new."""
 
 
-AIMED = frozenset({"mate", "way in", "touch-up"})
+AIMED = frozenset({"mate", "way in", "touch-up", "pre-insert"})
 """Kinds of correction that aim a held part at its mate next to the robots it joins."""
 
 
@@ -116,7 +116,10 @@ class CorrectiveMoves:
             slide = self._slide_after(move)
             if slide is not None:
                 return self._way_in(move, q_now, slide)
-            target, kind = self._mate_target(move, q_now), "mate"
+            if "(pre-insert)" in move.name:
+                target, kind = self._pre_insert_target(move, q_now, q_end), "pre-insert"
+            else:
+                target, kind = self._mate_target(move, q_now), "mate"
             if target is None:
                 part, planned = self.planned_grasp[robot]
                 mujoco.mj_kinematics(self.m, self.d)
@@ -213,6 +216,65 @@ class CorrectiveMoves:
             return None
         self.aim[robot] = found
         return self._aim_target(robot, q_now, *found)[0]
+
+    def _pre_insert_target(self, move: Move, q_now: np.ndarray, q_end: np.ndarray):
+        """For a pre-insert followed by the robot's insertion whose mate then stays put: the
+        gripper goal putting the joined part at the plan's pre-insert offset from its goal
+        relative to the mate, where the mate will stand when this step ends (`_mate_after`).
+        The plans slide new plates past the held structure's edges with 1 mm gaps, so a
+        pre-insert aimed at the planned world pose meets a held structure that bends by more
+        (stairs-9: tread7 2.4 mm off, its riser8 pushed it and rolled the holder's wrist)."""
+        robot = move.robot
+        found = self._next_insert(robot)
+        if found is None:
+            return None
+        k, insert = found
+        mate = settled_mate(self.steps_list, k, robot, *holding(self.w, robot))
+        if mate is None:
+            return None
+        joined, mate_part = mate
+        world_T_mate = self._mate_after(mate_part)
+        if world_T_mate is None:
+            return None
+        eq = self.joint_of_pair[frozenset((joined, mate_part))]
+        relpose = Pose(self.m.eq_data[eq, 3:6], self.m.eq_data[eq, 6:10])
+        first = self.names[int(np.flatnonzero(self.part_body == self.m.eq_obj1id[eq])[0])]
+        mate_T_joined = relpose if first == mate_part else relpose.inverse()
+        gripper_T_joined = self.ik.gripper_pose(robot, q_now).inverse() @ self._sense(joined)
+        aimed_end = mate_target(world_T_mate, mate_T_joined, gripper_T_joined)
+        q_insert = np.asarray(insert.path.sample(insert.path.duration))
+        planned_end = self.ik.gripper_pose(robot, q_insert)
+        approach = self.ik.gripper_pose(robot, q_end) @ planned_end.inverse()
+        return approach @ aimed_end
+
+    def _next_insert(self, robot: int):
+        """(step index, move) of the robot's next move after the current step, if it is an
+        insertion; else None."""
+        for k in range(self.current + 1, len(self.steps_list)):
+            step = self.steps_list[k]
+            for mv in step.moves if isinstance(step, Parallel) else (step,):
+                if isinstance(mv, Move) and mv.robot == robot:
+                    return (k, mv) if "(insert)" in mv.name else None
+        return None
+
+    def _mate_after(self, mate: str) -> Pose | None:
+        """Where the sensed mate will stand when the current step ends: as sensed, or, when a
+        robot holding it moves in this step, carried with that robot's gripper from where it
+        is now to the move's commanded end (its correction included: the runner corrects
+        pre-inserts last; the held structure keeps its bend relative to the gripper)."""
+        step = self.steps_list[self.current]
+        moves = step.moves if isinstance(step, Parallel) else (step,)
+        _, holders = holding(self.w, -1)
+        world_T_mate = self._sense(mate)
+        for mv in moves:
+            if not isinstance(mv, Move) or mv.robot not in holders.get(mate, frozenset()):
+                continue
+            q = np.asarray(mv.path.sample(mv.path.duration)) + self.offset.get(mv.robot, 0.0)
+            mujoco.mj_kinematics(self.m, self.d)
+            g = self.gripper[mv.robot]
+            now = Pose(self.d.xpos[g], self.d.xquat[g])
+            return self.ik.gripper_pose(mv.robot, q) @ now.inverse() @ world_T_mate
+        return world_T_mate
 
     def _aim_target(self, robot: int, q_now: np.ndarray, joined: str, mate: str):
         """The gripper goal aiming `joined` at `mate` (see _mate_target), and how far (m) the

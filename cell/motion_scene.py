@@ -46,9 +46,10 @@ class MotionScene:
     MOVER / MOVER|STANDING|HELD (itself, everything, held parts), standing robots, the floor and
     resting parts STANDING / none (the mover and held parts only), held parts HELD / STANDING (the
     mover and standing things, not each other). Filtered: the mover's fingers against held parts,
-    the mover's base geoms against the floor plane. With a margin the mover's geoms carry it, so
-    MuJoCo also reports the pairs closer than the margin, with their distance: `clearance`
-    answers contact and room from standing robots and resting parts in one query.
+    the mover's base geoms against the floor plane. With a margin the mover's and its held
+    parts' geoms carry it, so MuJoCo also reports the pairs closer than the margin, with their
+    distance: `clearance` answers contact and the robot's room from standing robots and resting
+    parts in one query, `sweep_state` the room of robot and held parts together.
     """
 
     def __init__(
@@ -113,8 +114,10 @@ class MotionScene:
         self.margin = float(margin)
         self._geom_margin = np.zeros(n)
         self._geom_margin[mover.geom_ids] = self.margin
+        self._geom_margin[held_geoms] = self.margin
         self._body_margin = np.zeros(m.nbody)
         self._body_margin[np.asarray(mover.body_ids)] = self.margin
+        self._body_margin[m.geom_bodyid[held_geoms]] = self.margin
         standing = np.zeros(n, bool)
         standing[self._standing_ids] = True
         standing[world.floor_geom_ids] = False
@@ -122,6 +125,11 @@ class MotionScene:
         robot[mover.geom_ids] = True
         room = np.outer(robot, standing)
         self._room = readonly(room | room.T)
+        swept = np.outer(robot | held_geoms, standing)
+        self._swept_room = readonly(swept | swept.T)
+        apart = np.outer(held_geoms, standing)
+        self._held_room = readonly(apart | apart.T)
+        self.moving_rbound = readonly(m.geom_rbound[self._moving_ids].copy())
         self._standing: tuple[np.ndarray, np.ndarray] | None = None  # centres as x + iy, radii
 
     def _apply(self, w: World) -> None:
@@ -184,6 +192,39 @@ class MotionScene:
             near = dist[self._room[pairs[:, 0], pairs[:, 1]]]
             return float(min(self.margin, near.min())) if near.size else self.margin
         return -1.0 if len(pairs) else 0.0
+
+    def sweep_state(self, q) -> tuple[float, np.ndarray, np.ndarray]:
+        """(room, centres (k, 3), orientations (k, 3, 3)) of the mover's and its held parts'
+        geoms at q (order of `moving_rbound`): room is -1 when the mover touches anything,
+        else the distance (m) of the nearest of those geoms, held parts included, from a
+        standing robot or resting part, capped at the scene's margin (0 without a margin:
+        no distances known). One query; what `planners.motion.sweep` needs to tell whether
+        the motion between two checked configurations can pass through something."""
+        self._counts["motion"] += 1
+        pairs, dist = self._contacts(q)
+        d = self._world.data
+        centres = d.geom_xpos[self._moving_ids].copy()
+        frames = d.geom_xmat[self._moving_ids].reshape(-1, 3, 3).copy()
+        if self.margin <= 0:
+            return (-1.0 if len(pairs) else 0.0), centres, frames
+        if np.any(dist < 0.0):
+            return -1.0, centres, frames
+        near = dist[self._swept_room[pairs[:, 0], pairs[:, 1]]]
+        room = float(min(self.margin, near.min())) if near.size else self.margin
+        return room, centres, frames
+
+    def held_room(self, q) -> float:
+        """-1 when the mover at q touches anything, else the distance (m) of its held parts
+        from the nearest standing robot or resting part, capped at the scene's margin (the
+        margin when it holds nothing; 0 without a margin). One query."""
+        self._counts["motion"] += 1
+        pairs, dist = self._contacts(q)
+        if self.margin <= 0:
+            return -1.0 if len(pairs) else 0.0
+        if np.any(dist < 0.0):
+            return -1.0
+        near = dist[self._held_room[pairs[:, 0], pairs[:, 1]]]
+        return float(min(self.margin, near.min())) if near.size else self.margin
 
     def planar_reach(self, q) -> float | None:
         """The radius about q's base axis, seen from above, that holds the mover and its held

@@ -374,7 +374,9 @@ class _Runner(CorrectiveMoves):
         elif isinstance(step, Parallel):
             for mv in step.moves:
                 self._robot(mv.robot)
-            moves = [self._corrected(mv, upcoming) for mv in step.moves]
+            later = sorted(step.moves, key=lambda mv: "(pre-insert)" in mv.name)
+            corrected = {id(mv): self._corrected(mv, upcoming) for mv in later}
+            moves = [corrected[id(mv)] for mv in step.moves]
             span = max(mv.path.duration + mv.settle_s for mv in moves)
             self.advance(span, [(mv.robot, self._tracked(mv.robot, mv.path)) for mv in moves])
             self._moved(moves)

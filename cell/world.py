@@ -52,6 +52,11 @@ TCP_SITE = "tcp"
 FINGER_OPEN = 0.0115
 MAGNET_SOLREF = (0.004, 1.0)
 MAGNET_SOLIMP = (0.99, 0.999, 0.001)
+JOINT_SOLIMP = (0.9999, 0.9999, 0.001)
+"""Impedance of the part-part welds (fastened joints): MuJoCo lets a soft constraint give by
+(1 - d) of its load; at the magnets' 0.99 to 0.999 each joint of a staircase held at one plate
+turned 0.1 degrees under its own weight (stairs-9's landing 8.4 mm off, 0.8 degrees, at 15
+plates), at 0.9999 0.006 degrees (0.7 mm)."""
 DEFAULT_CELL_SIZE = (6.0, 6.0)
 PARKING_INSET = 0.45
 PARKING_SPACING = 1.0
@@ -275,7 +280,7 @@ def _build_mjcf(parts, robots, goal, floor, robot_xml: Path, scene_xml: Path):
             body2=part_bodies[b],
             active="false",
             solref=list(MAGNET_SOLREF),
-            solimp=list(MAGNET_SOLIMP),
+            solimp=list(JOINT_SOLIMP),
             relpose=[*a_T_b.pos.tolist(), *a_T_b.quat.tolist()],
         )
     return root

@@ -45,6 +45,7 @@ from assembly_cell.planners.motion.planning import (
     time_parameterize,
     wrap_angle,
 )
+from assembly_cell.planners.motion.sweep import swept_clear
 from assembly_cell.planners.motion.validity import MoverValidity
 from assembly_cell.planners.scheduling.easing import eased
 from assembly_cell.planners.scheduling.errors import ExcludeKey, MotionPlanningError
@@ -204,6 +205,18 @@ class MoveCascade:
             valid.fix_arm(q)
         return valid
 
+    def held_room(self, state: CellState, robot: int, ignore=()):
+        """q -> the distance (m) of the mover's held parts from the standing robots and
+        resting parts, capped at `clearance_m` (cell.motion_scene.MotionScene.held_room);
+        None with clearance off."""
+        if self.clearance is None:
+            return None
+        poses = {n: p for n, p in state.part_poses(exclude_robot=robot).items() if n not in ignore}
+        scene = self.checker.motion_scene(
+            state.others(robot), poses, state.held.get(robot, {}), margin=self.p.clearance_m
+        )
+        return scene.held_room
+
     def plan(
         self,
         state: CellState,
@@ -226,17 +239,35 @@ class MoveCascade:
         waypoints, method = None, "straight"
         watch = watch.recount()
         for k, legs in enumerate(dog_legs(start, goal, carrying)):
-            waypoints = polyline_valid(legs, valid, res)
+            waypoints = self._swept(polyline_valid(legs, valid, res), valid)
             if waypoints is not None:
                 method = "straight" if k == 0 else "dog-leg"
                 break
         if waypoints is None:
-            waypoints = self._base_legs(state, start, goal, valid, res, carrying, name)
-            method = "base-rrt"
+            path = self._base_legs(state, start, goal, valid, res, carrying, name)
+            waypoints, method = self._swept(path, valid), "base-rrt"
         if waypoints is None:
-            waypoints = self._rrt(state, robot, start, goal, valid, res, name, ignore, exclude)
-            method = "rrt-connect"
+            for r in (res, self.p.fine_resolution):
+                path = self._rrt(state, robot, start, goal, valid, r, name, ignore, exclude)
+                waypoints, method = self._swept(path, valid), "rrt-connect"
+                if waypoints is not None:
+                    break
+        if waypoints is None:
+            raise MotionPlanningError(
+                f"no path for move '{name}' (robot {robot}): every path found passes through "
+                "something between its checks",
+                name,
+                exclude,
+            )
         self.add_timed(state, robot, waypoints, name, method, watch)
+
+    @staticmethod
+    def _swept(waypoints, valid: MoverValidity):
+        """`waypoints` when the motion between them keeps clear (planners.motion.sweep), else
+        None (also for None)."""
+        if waypoints is None or not swept_clear(waypoints, valid.scene, valid):
+            return None
+        return waypoints
 
     def _base_legs(
         self, state, start, goal, valid, res, carrying: bool, name: str = ""

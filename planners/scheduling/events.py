@@ -30,6 +30,16 @@ from assembly_cell.scenarios.grasps import task_grasps
 from assembly_cell.scenarios.poses import Pose
 from assembly_cell.scenarios.task import Task
 
+PRE_AWAY = (1.0, 0.5, 2.0)
+"""Pre-insert offsets tried along the line from the placed assemblies' centre, as multiples
+(1) of `insert_m`, in order."""
+PRE_UP = (1.0, 0.5, 2.0, 3.0)
+"""Pre-insert offsets tried straight up, as multiples (1) of `insert_m`, in order. A
+pre-insert keeps its held parts `near_clearance_m` from everything standing: a plate that
+slides down past an edge with a 1 mm gap, held only `insert_m` above its place, still stands
+beside that edge, and the free move arriving there (the servos lagging, the held structure
+bent) touches it (stairs-9's riser8 beside tread7); raised by its whole 0.15 m it is clear."""
+
 
 class EventSequence:
     """Plans the moves and grip steps of the allocation's events into a `CellState`."""
@@ -213,10 +223,14 @@ class EventSequence:
                 away = centre - np.mean(placed, axis=0)
                 norm = float(np.linalg.norm(away))
                 if norm > 1e-6:
-                    shifts = [Pose(away / norm * self.p.insert_m * f) for f in (1.0, 0.5)]
-                    shifts += [Pose((0.0, 0.0, self.p.insert_m * f)) for f in (1.0, 0.5)]
+                    shifts = [Pose(away / norm * self.p.insert_m * f) for f in PRE_AWAY]
+                    shifts += [Pose((0.0, 0.0, self.p.insert_m * f)) for f in PRE_UP]
                     pre = self.nearby.clear_pose(
-                        state, m.robot, m.holding.config, [(lambda t, o=o: o @ t) for o in shifts]
+                        state,
+                        m.robot,
+                        m.holding.config,
+                        [(lambda t, o=o: o @ t) for o in shifts],
+                        room=self.p.near_clearance_m,
                     )
             goal = m.holding.config
             if pre is not None:

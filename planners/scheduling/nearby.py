@@ -48,13 +48,17 @@ class NearbyPoses:
         keeps `clearance_m` from the standing robots and resting parts."""
         return self.clearance is None or self.room(state, robot, q) >= self.p.clearance_m - 1e-9
 
-    def clear_pose(self, state: CellState, robot: int, q: np.ndarray, offsets, ignore=()):
+    def clear_pose(
+        self, state: CellState, robot: int, q: np.ndarray, offsets, ignore=(), room: float = 0.0
+    ):
         """The first valid configuration, base unchanged, with the TCP moved by one of the
-        `offsets` (functions world_T_tcp -> new world_T_tcp), or None."""
+        `offsets` (functions world_T_tcp -> new world_T_tcp), or None; with `room`, its held
+        parts also at least that far (m) from the standing robots and resting parts."""
         valid = self.cascade.validity(state, robot, ignore)
+        apart = self.cascade.held_room(state, robot, ignore) if room > 0 else None
         for offset in offsets:
             for option in shifted_options(q, offset(world_T_tcp(q))):
-                if valid(option):
+                if valid(option) and (apart is None or apart(option) >= room):
                     return option
         return None
 
