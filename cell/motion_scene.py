@@ -244,6 +244,17 @@ class MotionScene:
         off = d.geom_xpos[ids, :2] - np.asarray(q[:2], dtype=float)
         return float(np.max(np.hypot(off[:, 0], off[:, 1]) + m.geom_rbound[ids]))
 
+    def planar_gap(self, q) -> float | None:
+        """The distance (m) seen from above from q's base axis to the nearest standing robot's
+        or resting part's geom (bounding circles, no MuJoCo query; inf with none), or None
+        before `planar_reach` has been asked."""
+        if self._standing is None:
+            return None
+        centres, radius = self._standing
+        if len(radius) == 0:
+            return math.inf
+        return float((np.abs(centres - complex(q[0], q[1])) - radius).min())
+
     def planar_clear(self, q, reach: float, margin: float = 0.0) -> bool:
         """Whether the circle of radius `reach` about q's base clears every standing robot's
         and resting part's geom (bounding circles seen from above) by more than `margin`: then

@@ -84,11 +84,13 @@ def test_a_planned_move_records_its_method_and_checks(planned):
     assert state.stats[0].duration_s == pytest.approx(move.path.duration)
     np.testing.assert_allclose(state.q[0], goal)
     bent = goal.copy()
-    bent[4] += 0.2  # 0.2 rad at 3 deg: 4 steps, the 3 between the ends checked in MuJoCo
+    bent[4] += 0.2  # 0.2 rad at 3 deg: 4 steps, the 3 between the ends checked in MuJoCo,
+    # then the room at the 5 waypoints for the sweep (planners.motion.sweep; far from
+    # everything, no segment is split)
     before = session.checker.counts["motion"]
     cascade.plan(state, 0, bent, "bend")
     stat = state.stats[-1]
-    assert (stat.method, stat.checks) == ("straight", 3)
+    assert (stat.method, stat.checks) == ("straight", 3 + 5)
     assert session.checker.counts["motion"] - before >= stat.checks
     assert cascade.attempts == 2 and state.moves == 2 and stat.planning_s > 0
 

@@ -45,11 +45,35 @@ def swept_clear(waypoints, scene: MotionScene, valid) -> bool:
     if scene.margin <= 0:
         return True
     points = [np.asarray(q, dtype=float) for q in waypoints]
-    states = [scene.sweep_state(q) for q in points]
-    return all(
-        _segment(scene, valid, points[i], points[i + 1], states[i], states[i + 1], 0)
-        for i in range(len(points) - 1)
-    )
+    states: dict[int, tuple] = {}
+
+    def state(i: int):
+        if i not in states:
+            states[i] = scene.sweep_state(points[i])
+        return states[i]
+
+    for i in range(len(points) - 1):
+        a, b = points[i], points[i + 1]
+        if _planar(valid, a, b):
+            continue
+        if not _segment(scene, valid, a, b, state(i), state(i + 1), 0):
+            return False
+    return True
+
+
+def _planar(valid, a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether a base-only segment with a fixed arm (`MoverValidity.planar_room`) is clear by
+    its bounding circles alone: no point of the mover moves farther than the base's travel
+    plus its reach times the turn, and that is within the room both ends keep."""
+    if not np.array_equal(a[3:], b[3:]) or not hasattr(valid, "planar_room"):
+        return False
+    ends = valid.planar_room(a), valid.planar_room(b)
+    if ends[0] is None or ends[1] is None or min(ends[0][0], ends[1][0]) < 0.0:
+        return False
+    reach = max(ends[0][1], ends[1][1])
+    turn = abs(float(wrap_angle(b[2] - a[2])))
+    travel = float(np.hypot(*(b[:2] - a[:2]))) + reach * turn
+    return travel <= ends[0][0] + ends[1][0]
 
 
 def _segment(scene, valid, a, b, sa, sb, depth: int) -> bool:

@@ -37,6 +37,14 @@ class MoverValidity:
         if key not in self._reach:
             self._reach[key] = self.scene.planar_reach(q)
 
+    def planar_room(self, q) -> tuple[float, float] | None:
+        """(room, reach) in m for q whose arm was fixed (`fix_arm`): the gap seen from above
+        between the circle of `reach` about q's base axis, which holds the mover and its held
+        parts, and the standing things' bounding circles (no MuJoCo query); None otherwise."""
+        reach = self._reach.get(np.asarray(q, dtype=float)[3:].tobytes())
+        gap = None if reach is None else self.scene.planar_gap(q)
+        return None if gap is None else (gap - reach, reach)
+
     def __call__(self, q) -> bool:
         if self._reach:
             reach = self._reach.get(np.asarray(q, dtype=float)[3:].tobytes())
