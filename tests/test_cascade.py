@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from assembly_cell.cell.kinematics import HOME, world_T_tcp
+from assembly_cell.cell.kinematics import HOME, ik_for_base, world_T_tcp
 from assembly_cell.cell.steps import Move
 from assembly_cell.planners.motion.planning import Resolution
 from assembly_cell.planners.scheduling.cascade import (
@@ -14,10 +14,12 @@ from assembly_cell.planners.scheduling.cascade import (
     dog_legs,
     polyline_valid,
     segment,
+    still_tcp_waypoints,
     toward,
 )
 from assembly_cell.planners.scheduling.errors import MotionPlanningError
 from assembly_cell.planners.scheduling.scheduler import Scheduler
+from assembly_cell.scenarios.poses import Pose, rpy_to_quat
 
 RES = Resolution(base_m=0.02, angle_rad=math.radians(3.0))
 
@@ -103,3 +105,23 @@ def test_an_invalid_goal_raises_naming_the_move_and_its_exclude_key(planned):
         scheduler.cascade.plan(state, 0, scheduler.spots[1], "onto robot 1", exclude=("k",))
     assert info.value.move == "onto robot 1" and info.value.exclude == ("k",)
     assert "robot1" in str(info.value) and state.steps == []
+
+
+def test_a_base_moves_under_a_still_gripper():
+    # a side grasp 0.55 m ahead at 0.30 m; the base moves 5 cm forward under it
+    target = Pose((0.55, 0.0, 0.30), rpy_to_quat(0.0, math.pi / 2, 0.0))
+    (start,) = ik_for_base(target, np.zeros(3))
+    (goal,) = ik_for_base(target, np.array([0.05, 0.0, 0.0]))
+    points = still_tcp_waypoints(start, goal)
+    # 5 cm of base at 1 cm a step: 6 waypoints, the TCP still at every one
+    assert points is not None and len(points) == 6
+    np.testing.assert_allclose(points[:, 0], np.linspace(0.0, 0.05, 6), atol=1e-12)
+    for q in points:
+        dp, da = world_T_tcp(q).distance(target)
+        assert dp < 1e-9 and da < 1e-9
+    # the straight joint segment between the same ends lets the TCP wander (1.3 mm here)
+    middle = world_T_tcp(0.5 * (start + goal))
+    assert middle.distance(target)[0] > 0.001
+    moved = goal.copy()
+    moved[7] += 0.1
+    assert still_tcp_waypoints(start, moved) is None

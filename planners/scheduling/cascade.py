@@ -151,6 +151,49 @@ def cartesian_waypoints(start: np.ndarray, goal: np.ndarray) -> np.ndarray | Non
     return np.array(out)
 
 
+STILL_TCP_M = 0.001
+"""A carrying move whose ends put the TCP within this (m, and `STILL_TCP_RAD`) of one pose is
+a move of the base under a still gripper (`still_tcp_waypoints`)."""
+STILL_TCP_RAD = 0.005
+
+
+def still_tcp_waypoints(start: np.ndarray, goal: np.ndarray) -> np.ndarray | None:
+    """Joint waypoints moving the base on the straight line from start's to goal's while the
+    arm keeps the TCP where both put it (IK every `CARTESIAN_STEP_M` of base travel or
+    degree of yaw, nearest branch), or None when the ends' TCPs differ or the arm cannot
+    follow. A holder rebalancing under the structure it holds between two operations at the
+    same place (the stairs) moved its gripper up to 23 mm on the straight joint segment,
+    swinging the held staircase's far end by 22 mm past the robots beside it."""
+    a, b = world_T_tcp(start), world_T_tcp(goal)
+    turn = Pose(np.zeros(3), a.quat).inverse() @ Pose(np.zeros(3), b.quat)
+    if (
+        float(np.linalg.norm(b.pos - a.pos)) > STILL_TCP_M
+        or turn.distance(Pose())[1] > STILL_TCP_RAD
+    ):
+        return None
+    delta = goal[:3] - start[:3]
+    delta[2] = float(wrap_angle(delta[2]))
+    steps = max(
+        float(np.linalg.norm(delta[:2])) / CARTESIAN_STEP_M, abs(delta[2]) / math.radians(1)
+    )
+    n = max(2, math.ceil(steps))
+    out = [start]
+    for s in np.linspace(0.0, 1.0, n + 1)[1:-1]:
+        base = start[:3] + s * delta
+        options = ik_for_base(b, base)
+        if not options:
+            return None
+        prev = out[-1]
+        best = min(options, key=lambda c: float(np.max(np.abs(c[3:] - prev[3:]))))
+        if float(np.max(np.abs(best[3:] - prev[3:]))) > 0.3:
+            return None
+        out.append(np.r_[base, best[3:]])
+    if float(np.max(np.abs(goal[3:] - out[-1][3:]))) > 0.3:
+        return None
+    out.append(goal)
+    return np.array(out)
+
+
 class MoveCascade:
     """Plans single moves on a collision checker of the task's world and appends them, timed,
     to a `CellState`. `attempts` counts planning attempts (it seeds RRT-Connect and, unlike
@@ -238,7 +281,12 @@ class MoveCascade:
         carrying = robot in state.held
         waypoints, method = None, "straight"
         watch = watch.recount()
-        for k, legs in enumerate(dog_legs(start, goal, carrying)):
+        if carrying:
+            still = still_tcp_waypoints(start, goal)
+            if still is not None:
+                waypoints = self._swept(polyline_valid(list(still), valid, res), valid)
+                method = "still-tcp"
+        for k, legs in enumerate([] if waypoints is not None else dog_legs(start, goal, carrying)):
             waypoints = self._swept(polyline_valid(legs, valid, res), valid)
             if waypoints is not None:
                 method = "straight" if k == 0 else "dog-leg"
