@@ -25,6 +25,7 @@ from assembly_cell.planners.scheduling.errors import (
 )
 from assembly_cell.planners.scheduling.nearby import NearbyPoses
 from assembly_cell.planners.scheduling.parking import Parking
+from assembly_cell.planners.scheduling.rebalance import same_branch_goal
 from assembly_cell.planners.scheduling.state import CellState, HoldingTeam
 from assembly_cell.scenarios.grasps import task_grasps
 from assembly_cell.scenarios.poses import Pose
@@ -233,6 +234,19 @@ class EventSequence:
                         room=self.p.near_clearance_m,
                     )
             goal = m.holding.config
+            if not placed and m.robot in state.held:
+                team = [o.holding.config for o in order if o is not m]
+                kept = same_branch_goal(
+                    self.task,
+                    self.cascade.checker,
+                    op,
+                    m.variable.assembly,
+                    state.grip[m.robot],
+                    state.q[m.robot],
+                    goal,
+                    team,
+                )
+                goal = goal if kept is None else kept
             if pre is not None:
                 self.parking.plan_move(state, m.robot, pre, f"{name} (pre-insert)", exclude=exclude)
                 self.straight_tcp_move(state, m.robot, goal, f"{name} (insert)", exclude=exclude)
