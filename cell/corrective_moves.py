@@ -234,12 +234,7 @@ class CorrectiveMoves:
             return None
         joined, mate_part = mate
         world_T_mate = self._mate_after(mate_part)
-        if world_T_mate is None:
-            return None
-        eq = self.joint_of_pair[frozenset((joined, mate_part))]
-        relpose = Pose(self.m.eq_data[eq, 3:6], self.m.eq_data[eq, 6:10])
-        first = self.names[int(np.flatnonzero(self.part_body == self.m.eq_obj1id[eq])[0])]
-        mate_T_joined = relpose if first == mate_part else relpose.inverse()
+        mate_T_joined = self._mate_T_joined(joined, mate_part)
         gripper_T_joined = self.ik.gripper_pose(robot, q_now).inverse() @ self._sense(joined)
         aimed_end = mate_target(world_T_mate, mate_T_joined, gripper_T_joined)
         q_insert = np.asarray(insert.path.sample(insert.path.duration))
@@ -257,14 +252,21 @@ class CorrectiveMoves:
                     return (k, mv) if "(insert)" in mv.name else None
         return None
 
-    def _mate_after(self, mate: str) -> Pose | None:
+    def _mate_T_joined(self, joined: str, mate: str) -> Pose:
+        """The goal pose of `joined` relative to `mate` (their goal joint's weld)."""
+        eq = self.joint_of_pair[frozenset((joined, mate))]
+        relpose = Pose(self.m.eq_data[eq, 3:6], self.m.eq_data[eq, 6:10])
+        first = self.names[int(np.flatnonzero(self.part_body == self.m.eq_obj1id[eq])[0])]
+        return relpose if first == mate else relpose.inverse()
+
+    def _mate_after(self, mate: str) -> Pose:
         """Where the sensed mate will stand when the current step ends: as sensed, or, when a
         robot holding it moves in this step, carried with that robot's gripper from where it
         is now to the move's commanded end (its correction included: the runner corrects
         pre-inserts last; the held structure keeps its bend relative to the gripper)."""
         step = self.steps_list[self.current]
         moves = step.moves if isinstance(step, Parallel) else (step,)
-        _, holders = holding(self.w, -1)
+        _, holders = holding(self.w, -1)  # no robot -1: only who holds each part
         world_T_mate = self._sense(mate)
         for mv in moves:
             if not isinstance(mv, Move) or mv.robot not in holders.get(mate, frozenset()):
@@ -279,10 +281,7 @@ class CorrectiveMoves:
     def _aim_target(self, robot: int, q_now: np.ndarray, joined: str, mate: str):
         """The gripper goal aiming `joined` at `mate` (see _mate_target), and how far (m) the
         joined part is sensed from that goal now."""
-        eq = self.joint_of_pair[frozenset((joined, mate))]
-        relpose = Pose(self.m.eq_data[eq, 3:6], self.m.eq_data[eq, 6:10])
-        first = self.names[int(np.flatnonzero(self.part_body == self.m.eq_obj1id[eq])[0])]
-        mate_T_joined = relpose if first == mate else relpose.inverse()
+        mate_T_joined = self._mate_T_joined(joined, mate)
         world_T_joined, world_T_mate = self._sense(joined), self._sense(mate)
         gripper_T_joined = self.ik.gripper_pose(robot, q_now).inverse() @ world_T_joined
         off_m = float(world_T_joined.distance(world_T_mate @ mate_T_joined)[0])
