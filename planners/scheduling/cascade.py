@@ -45,6 +45,7 @@ from assembly_cell.planners.motion.planning import (
     time_parameterize,
     wrap_angle,
 )
+from assembly_cell.planners.motion.sweep import swept_clear
 from assembly_cell.planners.motion.validity import MoverValidity
 from assembly_cell.planners.scheduling.easing import eased
 from assembly_cell.planners.scheduling.errors import ExcludeKey, MotionPlanningError
@@ -150,6 +151,49 @@ def cartesian_waypoints(start: np.ndarray, goal: np.ndarray) -> np.ndarray | Non
     return np.array(out)
 
 
+STILL_TCP_M = 0.001
+"""A carrying move whose ends put the TCP within this (m, and `STILL_TCP_RAD`) of one pose is
+a move of the base under a still gripper (`still_tcp_waypoints`)."""
+STILL_TCP_RAD = 0.005
+
+
+def still_tcp_waypoints(start: np.ndarray, goal: np.ndarray) -> np.ndarray | None:
+    """Joint waypoints moving the base on the straight line from start's to goal's while the
+    arm keeps the TCP where both put it (IK every `CARTESIAN_STEP_M` of base travel or
+    degree of yaw, nearest branch), or None when the ends' TCPs differ or the arm cannot
+    follow. A holder rebalancing under the structure it holds between two operations at the
+    same place (the stairs) moved its gripper up to 23 mm on the straight joint segment,
+    swinging the held staircase's far end by 22 mm past the robots beside it."""
+    a, b = world_T_tcp(start), world_T_tcp(goal)
+    turn = Pose(np.zeros(3), a.quat).inverse() @ Pose(np.zeros(3), b.quat)
+    if (
+        float(np.linalg.norm(b.pos - a.pos)) > STILL_TCP_M
+        or turn.distance(Pose())[1] > STILL_TCP_RAD
+    ):
+        return None
+    delta = goal[:3] - start[:3]
+    delta[2] = float(wrap_angle(delta[2]))
+    steps = max(
+        float(np.linalg.norm(delta[:2])) / CARTESIAN_STEP_M, abs(delta[2]) / math.radians(1)
+    )
+    n = max(2, math.ceil(steps))
+    out = [start]
+    for s in np.linspace(0.0, 1.0, n + 1)[1:-1]:
+        base = start[:3] + s * delta
+        options = ik_for_base(b, base)
+        if not options:
+            return None
+        prev = out[-1]
+        best = min(options, key=lambda c: float(np.max(np.abs(c[3:] - prev[3:]))))
+        if float(np.max(np.abs(best[3:] - prev[3:]))) > 0.3:
+            return None
+        out.append(np.r_[base, best[3:]])
+    if float(np.max(np.abs(goal[3:] - out[-1][3:]))) > 0.3:
+        return None
+    out.append(goal)
+    return np.array(out)
+
+
 class MoveCascade:
     """Plans single moves on a collision checker of the task's world and appends them, timed,
     to a `CellState`. `attempts` counts planning attempts (it seeds RRT-Connect and, unlike
@@ -204,6 +248,18 @@ class MoveCascade:
             valid.fix_arm(q)
         return valid
 
+    def held_room(self, state: CellState, robot: int, ignore=()):
+        """q -> the distance (m) of the mover's held parts from the standing robots and
+        resting parts, capped at `clearance_m` (cell.motion_scene.MotionScene.held_room);
+        None with clearance off."""
+        if self.clearance is None:
+            return None
+        poses = {n: p for n, p in state.part_poses(exclude_robot=robot).items() if n not in ignore}
+        scene = self.checker.motion_scene(
+            state.others(robot), poses, state.held.get(robot, {}), margin=self.p.clearance_m
+        )
+        return scene.held_room
+
     def plan(
         self,
         state: CellState,
@@ -225,18 +281,41 @@ class MoveCascade:
         carrying = robot in state.held
         waypoints, method = None, "straight"
         watch = watch.recount()
-        for k, legs in enumerate(dog_legs(start, goal, carrying)):
-            waypoints = polyline_valid(legs, valid, res)
+        if carrying:
+            still = still_tcp_waypoints(start, goal)
+            if still is not None:
+                waypoints = self._swept(polyline_valid(list(still), valid, res), valid)
+                method = "still-tcp"
+        for k, legs in enumerate([] if waypoints is not None else dog_legs(start, goal, carrying)):
+            waypoints = self._swept(polyline_valid(legs, valid, res), valid)
             if waypoints is not None:
                 method = "straight" if k == 0 else "dog-leg"
                 break
         if waypoints is None:
-            waypoints = self._base_legs(state, start, goal, valid, res, carrying, name)
-            method = "base-rrt"
+            path = self._base_legs(state, start, goal, valid, res, carrying, name)
+            waypoints, method = self._swept(path, valid), "base-rrt"
         if waypoints is None:
-            waypoints = self._rrt(state, robot, start, goal, valid, res, name, ignore, exclude)
-            method = "rrt-connect"
+            for r in (res, self.p.fine_resolution):
+                path = self._rrt(state, robot, start, goal, valid, r, name, ignore, exclude)
+                waypoints, method = self._swept(path, valid), "rrt-connect"
+                if waypoints is not None:
+                    break
+        if waypoints is None:
+            raise MotionPlanningError(
+                f"no path for move '{name}' (robot {robot}): every path found passes through "
+                "something between its checks",
+                name,
+                exclude,
+            )
         self.add_timed(state, robot, waypoints, name, method, watch)
+
+    @staticmethod
+    def _swept(waypoints, valid: MoverValidity):
+        """`waypoints` when the motion between them keeps clear (planners.motion.sweep), else
+        None (also for None)."""
+        if waypoints is None or not swept_clear(waypoints, valid.scene, valid):
+            return None
+        return waypoints
 
     def _base_legs(
         self, state, start, goal, valid, res, carrying: bool, name: str = ""
