@@ -128,6 +128,42 @@ def test_conflicts_are_unrealisable_subsets_and_pairs_are_minimal():
     assert (found, pairs) == (51, 25)
 
 
+def test_pair_tables_are_every_label_pair_two_variables_cannot_realise():
+    """Brute force over the values: a pair of labels is in the table exactly when every pair
+    of its values collides; the tables are not trivial on these instances."""
+    sizes = []
+    for seed in range(6):
+        sp = random_problem(TRIPLE, triple_parts, values=3, grasps=2, collision_rate=0.5, seed=seed)
+        problem = GraspProblem(sp.csp, sp.collides)
+        realiser = Realiser(problem)
+        g = next(g for g in sp.csp.groups if len(g) == 3)
+        for a, b in itertools.combinations(g, 2):
+            expected = {
+                frozenset({(a, ca), (b, cb)})
+                for ca, xs in realiser.by_label[a].items()
+                for cb, ys in realiser.by_label[b].items()
+                if all(problem.collides(a, i, b, j) for i in xs for j in ys)
+            }
+            assert realiser.pair_table(a, b) == realiser.pair_table(b, a) == expected
+            sizes.append(len(expected))
+    assert 0 < sum(sizes) < 4 * len(sizes), sizes
+
+
+def test_a_cut_made_twice_is_added_once():
+    csp = GraspCSP(
+        (Variable(0, "p0"), Variable(1, "p0")),
+        ((Label("p0", 0), Label("p0", 1)), (Label("p0", 1),)),
+        (Link(Variable(1, "p0"), ((Variable(0, "p0"), frozenset({"p0"})),)),),
+    )
+    master = Master(csp)
+    one = csp.label_codes[Label("p0", 1)]
+    master.forbid([(0, one), (1, one)])
+    master.forbid([(1, one), (0, one)])
+    assert master.cuts == 1
+    solution, _ = master.solve(None)
+    assert solution.regrasps == 1
+
+
 def test_master_without_cuts_satisfies_every_link_a_labelling_can():
     """Collisions aside, the one link can be kept (both hold grasp 1): the master's optimum is
     0 and pins both variables; with that label cut away from the source, it pays a regrasp."""
@@ -147,10 +183,10 @@ def test_master_without_cuts_satisfies_every_link_a_labelling_can():
 
 def test_time_limit_keeps_the_best_plan_and_a_valid_bound(monkeypatch):
     """On a clock that advances 1 ms per collision check, the first plan takes 257 checks
-    and the proof 458: a limit of 0.35 s stops between them."""
+    and the proof 1,196 (its pair tables): a limit of 0.35 s stops between them."""
     sp = random_problem(*chain_sequence(20), values=12, grasps=4, collision_rate=0.8, seed=3)
     full = exact(GraspProblem(sp.csp, sp.collides))
-    assert (full.regrasps, full.optimal, full.collision_checks) == (3, True, 458)
+    assert (full.regrasps, full.optimal, full.collision_checks) == (3, True, 1196)
     clock = {"checks": 0}
 
     def counted(va, i, vb, j):

@@ -1,5 +1,6 @@
 """Several holders of one assembly: the load-share model, holder variables and links, swaps."""
 
+import collections
 import dataclasses
 from types import SimpleNamespace
 
@@ -22,7 +23,7 @@ from assembly_cell.planners.grasp.holders import (
     tcp_points,
 )
 from assembly_cell.planners.grasp.plan_file import Holding, load_plan, save_plan
-from assembly_cell.planners.grasp.planning import plan_task, verify_plan
+from assembly_cell.planners.grasp.planning import build_problem, plan_task, verify_plan
 from assembly_cell.planners.grasp.regrasp import plan_holder_swap
 from assembly_cell.planners.grasp.swaps import _latter_takers
 from assembly_cell.planners.grasp.synthetic import chain_sequence
@@ -280,3 +281,31 @@ def test_a_two_holder_plan_file_round_trips(beam, tmp_path):
     loaded = load_plan(tmp_path / "plan.json", task)
     assert loaded.to_json() == result.plan.to_json()
     assert loaded.holder_counts()[(2, "beam")] == 2
+
+
+def test_the_label_shortcut_of_two_holders_agrees_with_the_stability_decision(beam, domain_cache):
+    """`GraspProblem.excluded` (a holder's value against every value of its partner's grasp)
+    rules out a pair of the beam's holders exactly when `holders_can_hold` does, from either
+    holder's side. At 1.25 times the efforts the three outcomes occur: grasps whose shares the
+    wrists cannot bear, an arm over its effort under its half of the 1.2 kg beam, and held."""
+    task, checker, _ = beam
+    relaxed = DomainParams(base_samples=8, effort_fraction=100.0)
+    domains = domain_cache.domains(task, checker, relaxed)
+    problem = build_problem(task, domains, checker, 1.0, 1.25)
+    csp = problem.csp
+    a, b = (csp.index[Variable(2, "beam", h)] for h in (0, 1))
+    da, db = domains[csp.variables[a]], domains[csp.variables[b]]
+    pose = task.sequence[2].world_T_goal
+    rng = np.random.default_rng(0)
+    outcomes = collections.Counter()
+    for i, j in zip(rng.integers(len(da), size=600), rng.integers(len(db), size=600), strict=True):
+        labels = (da.labels[i], db.labels[j])
+        configs = (da.configs[i], db.configs[j])
+        can = holders_can_hold(task, "beam", labels, pose, configs, 1.0, 1.25)
+        shortcut = problem.excluded(a, i, b, int(csp.codes[b][j])) or problem.excluded(
+            b, j, a, int(csp.codes[a][i])
+        )
+        assert can != shortcut, (i, j, labels)
+        wrists = holders_can_hold(task, "beam", labels, pose, None, 1.0)
+        outcomes["held" if can else "arm" if wrists else "wrists"] += 1
+    assert min(outcomes[k] for k in ("held", "arm", "wrists")) > 0, outcomes

@@ -283,6 +283,13 @@ class GraspCSP:
         return layers
 
 
+ExclusionFn = Callable[[Variable, int, Variable, Label], bool]
+"""excludes(var_a, i, var_b, label_b): True only if value i of var_a collides with every value
+of var_b that has label_b (decided without those values, e.g. a holder's arm that cannot bear
+its share of the load beside a partner with that grasp); asked of two variables of one
+operation."""
+
+
 class DeadlineExceeded(Exception):
     """Raised inside a search when its deadline passes; solvers turn it into an outcome."""
 
@@ -294,11 +301,22 @@ class GraspProblem:
     miss, and then only if `deadline` (time.monotonic seconds) has not passed.
     """
 
-    def __init__(self, csp: GraspCSP, collides: CollisionFn):
+    def __init__(self, csp: GraspCSP, collides: CollisionFn, excludes: ExclusionFn | None = None):
         self.csp = csp
         self._callback = collides
+        self._excludes = excludes
+        self._labels = sorted(csp.label_codes, key=csp.label_codes.__getitem__)
         self._memo: dict[tuple[int, int, int, int], bool] = {}
         self.collision_checks = 0
+
+    def excluded(self, a: int, i: int, b: int, cb: int) -> bool:
+        """Whether value i of variable a collides with every value of variable b whose label
+        code is cb, decided by i and that label alone (the problem's `excludes`; False when it
+        has none): a shortcut for searches over labels, never a constraint of its own."""
+        if self._excludes is None:
+            return False
+        va, vb = self.csp.variables[a], self.csp.variables[b]
+        return bool(self._excludes(va, i, vb, self._labels[cb]))
 
     def collides(self, a: int, i: int, b: int, j: int, deadline: float | None = None) -> bool:
         key = (a, i, b, j) if a < b else (b, j, a, i)

@@ -81,11 +81,16 @@ class Master:
         m.Minimize(len(self.y) - sum(self.y))
         self.model = m
         self.cuts = 0
+        self._made: set[tuple[Pin, ...]] = set()
 
     def forbid(self, pins: Iterable[Pin]) -> None:
-        """No plan realises all these labels at once (a no-good cut)."""
-        lits = [self.x[k][c].Not() for k, c in sorted(set(pins))]
-        self.model.AddBoolOr(lits)
+        """No plan realises all these labels at once (a no-good cut); a cut already made is
+        not added again."""
+        key = tuple(sorted(set(pins)))
+        if key in self._made:
+            return
+        self._made.add(key)
+        self.model.AddBoolOr([self.x[k][c].Not() for k, c in key])
         self.cuts += 1
 
     def solve(

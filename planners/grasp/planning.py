@@ -137,15 +137,45 @@ def build_problem(
             wrists[key] = wrist_shares(task, assembly, labels, pose, torque_limit)
         return wrists[key]
 
+    arms: dict[tuple, bool] = {}  # per (variable, value, the pair's grasps, side): fits
+
+    def fits(v: Variable, i: int, labels: tuple[Label, Label], side: int, pair) -> bool:
+        """Whether holder `side` of the pair, at value i of v, bears its own share within
+        `effort_fraction`: an arm's load depends only on its configuration and its share, so
+        it is computed once per value and pair of grasps, not once per pair of values."""
+        key = (v, i, labels, side)
+        if key not in arms:
+            forces, moments, points = pair
+            load = arm_loads(
+                domains[v].configs[i][None],
+                forces[side : side + 1],
+                moments[side : side + 1],
+                points[side : side + 1],
+            )
+            arms[key] = bool(load.max() <= effort_fraction)
+        return arms[key]
+
     def collides(va: Variable, i: int, vb: Variable, j: int) -> bool:
         qa, qb = domains[va].configs[i], domains[vb].configs[j]
         if va.assembly == vb.assembly:
-            pair = shares(va.op, va.assembly, (domains[va].labels[i], domains[vb].labels[j]))
-            if pair is None or arm_loads((qa, qb), *pair).max() > effort_fraction:
+            labels = (domains[va].labels[i], domains[vb].labels[j])
+            pair = shares(va.op, va.assembly, labels)
+            if pair is None or not fits(va, i, labels, 0, pair) or not fits(vb, j, labels, 1, pair):
                 return True
         return checker.robots_collide(qa, qb)
 
-    return GraspProblem(csp, collides)
+    def excludes(va: Variable, i: int, vb: Variable, lb: Label) -> bool:
+        """Value i of va against every value of vb with grasp lb, as `collides` orders them
+        (the lower variable index first): the pair's shares, or i's own share, rule it out."""
+        if va.assembly != vb.assembly:
+            return False
+        first = csp.index[va] < csp.index[vb]
+        la = domains[va].labels[i]
+        labels = (la, lb) if first else (lb, la)
+        pair = shares(va.op, va.assembly, labels)
+        return pair is None or not fits(va, i, labels, 0 if first else 1, pair)
+
+    return GraspProblem(csp, collides, excludes)
 
 
 def plan_task(

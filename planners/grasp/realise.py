@@ -37,6 +37,7 @@ class Realiser:
         self._memo: dict[tuple, tuple[int, ...] | None] = {}
         self._witnesses: dict[tuple[int, ...], list[tuple[int, ...]]] = {}
         self._nogoods: dict[tuple[int, ...], list[frozenset]] = {}
+        self._tables: dict[tuple[int, int], frozenset] = {}
         self.searches = 0
 
     def realise(
@@ -109,6 +110,27 @@ class Realiser:
             elif self.realise(tuple(scope), rest, deadline) is None:
                 core = rest
         return [core]
+
+    def pair_table(self, a: int, b: int, deadline: float | None = None) -> frozenset:
+        """Every pair of labels of variables a and b (of one operation) that no two values
+        realise together, as {(a, label), (b, label)}, computed once per pair of variables:
+        where one labelled pair conflicts its neighbours in the label table usually do too
+        (two holders' grasps that cannot bear the load together), and the master learns them
+        all at once instead of one per solve. Values the problem excludes against the other
+        label (`GraspProblem.excluded`) are left out of the value pairs searched."""
+        key = (a, b) if a < b else (b, a)
+        if key not in self._tables:
+            a, b = key
+            collides, excluded = self.problem.collides, self.problem.excluded
+            out = set()
+            for ca, xs in self.by_label[a].items():
+                for cb, ys in self.by_label[b].items():
+                    xs_left = [i for i in xs if not excluded(a, i, b, cb)]
+                    ys_left = [j for j in ys if not excluded(b, j, a, ca)] if xs_left else []
+                    if all(collides(a, i, b, j, deadline) for i in xs_left for j in ys_left):
+                        out.add(frozenset({(a, ca), (b, cb)}))
+            self._tables[key] = frozenset(out)
+        return self._tables[key]
 
     def repair(
         self, group: Sequence[int], pins: Pins, deadline: float | None = None
