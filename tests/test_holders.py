@@ -2,6 +2,7 @@
 
 import collections
 import dataclasses
+import itertools
 from types import SimpleNamespace
 
 import numpy as np
@@ -14,6 +15,7 @@ from assembly_cell.planners.grasp.csp import GraspCSP, Label, Variable
 from assembly_cell.planners.grasp.domains import DomainParams, holder_counts
 from assembly_cell.planners.grasp.holders import (
     LOAD_SHARE_LENGTH,
+    WristShares,
     arm_loads,
     grasp_labels,
     holders_can_hold,
@@ -21,6 +23,7 @@ from assembly_cell.planners.grasp.holders import (
     share_wrenches,
     stable_alone,
     tcp_points,
+    wrist_shares,
 )
 from assembly_cell.planners.grasp.plan_file import Holding, load_plan, save_plan
 from assembly_cell.planners.grasp.planning import build_problem, plan_task, verify_plan
@@ -309,3 +312,21 @@ def test_the_label_shortcut_of_two_holders_agrees_with_the_stability_decision(be
         wrists = holders_can_hold(task, "beam", labels, pose, None, 1.0)
         outcomes["held" if can else "arm" if wrists else "wrists"] += 1
     assert min(outcomes[k] for k in ("held", "arm", "wrists")) > 0, outcomes
+
+
+def test_memoised_wrist_shares_are_the_wrist_shares():
+    task = beam_task()
+    labels = grasp_labels(task, "beam")
+    pose = task.sequence[2].world_T_goal
+    memo = WristShares(task, 1.0)
+    kept = 0
+    for pair in itertools.permutations(labels, 2):
+        expected = wrist_shares(task, "beam", pair, pose, 1.0)
+        got = memo(2, "beam", pair)
+        assert (got is None) == (expected is None)
+        if got is not None:
+            kept += 1
+            for x, y in zip(got, expected, strict=True):
+                np.testing.assert_array_equal(x, y)
+    assert memo(2, "beam", (labels[0], labels[0])) is None
+    assert 0 < kept < len(labels) * (len(labels) - 1)

@@ -186,11 +186,45 @@ def wrist_shares(
     if not labels or len(set(labels)) != len(labels):
         return None
     mass, com = world_com(task, assembly, world_T_goal)
-    points = tcp_points(task, labels, world_T_goal)
+    return _wrist_decision(tcp_points(task, labels, world_T_goal), mass, com, torque_limit)
+
+
+def _wrist_decision(points: np.ndarray, mass: float, com, torque_limit: float):
+    """`wrist_shares` from the TCP points (k, 3) and the assembly's mass and world centre."""
     forces, moments = _shares_batch(points[None], com, mass * GRAVITY, LOAD_SHARE_LENGTH)
     if not _decide(moments, torque_limit)[0]:
         return None
     return forces[0], moments[0], points
+
+
+class WristShares:
+    """`wrist_shares` at the operation poses of one task, memoised per operation, assembly and
+    grasps, the centres of mass and TCP points computed once: the planners' collision
+    predicate asks it millions of times (two holders' pair tables ask every pair of grasps)."""
+
+    def __init__(self, task: Task, torque_limit: float = GRIPPER_TORQUE_LIMIT):
+        self.task, self.torque_limit = task, torque_limit
+        self._memo: dict[tuple, tuple | None] = {}
+        self._coms: dict[tuple[int, str], tuple[float, np.ndarray]] = {}
+        self._tcps: dict[tuple[int, Label], np.ndarray] = {}
+
+    def __call__(self, op: int, assembly: str, labels: tuple[Label, ...]):
+        key = (op, assembly, labels)
+        if key not in self._memo:
+            self._memo[key] = self._compute(op, assembly, labels)
+        return self._memo[key]
+
+    def _compute(self, op: int, assembly: str, labels: tuple[Label, ...]):
+        if not labels or len(set(labels)) != len(labels):
+            return None
+        pose = self.task.sequence[op].world_T_goal
+        if (op, assembly) not in self._coms:
+            self._coms[(op, assembly)] = world_com(self.task, assembly, pose)
+        for lab in labels:
+            if (op, lab) not in self._tcps:
+                self._tcps[(op, lab)] = tcp_points(self.task, (lab,), pose)[0]
+        points = np.array([self._tcps[(op, lab)] for lab in labels])
+        return _wrist_decision(points, *self._coms[(op, assembly)], self.torque_limit)
 
 
 def arm_loads(configs, forces, moments, points) -> np.ndarray:

@@ -51,7 +51,7 @@ from assembly_cell.planners.grasp.domains import (
 )
 from assembly_cell.planners.grasp.exact import exact
 from assembly_cell.planners.grasp.handoff_gap import HandoffGap
-from assembly_cell.planners.grasp.holders import arm_loads, holders_can_hold, wrist_shares
+from assembly_cell.planners.grasp.holders import WristShares, arm_loads, holders_can_hold
 from assembly_cell.planners.grasp.naive import naive
 from assembly_cell.planners.grasp.plan_file import (
     HandoffStep,
@@ -126,16 +126,7 @@ def build_problem(
         {v: d.labels for v, d in domains.items()},
         holder_numbers(domains),
     )
-    wrists: dict[tuple, tuple | None] = {}  # per pair of grasps: the shares, None if unstable
-
-    def shares(op: int, assembly: str, labels: tuple[Label, Label]) -> tuple | None:
-        """holders_can_hold's wrist half (`wrist_shares`), once per pair of grasps: it needs
-        no configurations, and its shares are what the arm half needs."""
-        key = (op, assembly, labels)
-        if key not in wrists:
-            pose = task.sequence[op].world_T_goal
-            wrists[key] = wrist_shares(task, assembly, labels, pose, torque_limit)
-        return wrists[key]
+    shares = WristShares(task, torque_limit)  # holders_can_hold's wrist half, memoised
 
     arms: dict[tuple, bool] = {}  # per (variable, value, the pair's grasps, side): fits
 
