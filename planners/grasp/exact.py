@@ -8,8 +8,8 @@
    labels the master's satisfied links rely on? If every operation says yes, those values are a
    plan with the master's regrasps: optimal. Otherwise each unrealisable operation gives
    irreducible conflicts (no-good cuts), with every other unrealisable pair of labels of a
-   conflicting pair of variables (`Realiser.pair_table`); its pins are repaired greedily into
-   a new incumbent, and the loop goes back to 2.
+   conflicting pair of variables with few enough labels (`Realiser.pair_table`); its pins
+   are repaired greedily into a new incumbent, and the loop goes back to 2.
 
 The lower bound never decreases (cuts only remove labellings no plan realises); the planner
 stops when it meets the incumbent (Stop.COMPLETE, `optimal`), at the time limit (the best plan
@@ -208,8 +208,13 @@ def _realise_all(realiser: Realiser, master: Master, solution, deadline, repair:
             realised = False
             for core in realiser.conflicts(g, mine, deadline):
                 master.forbid(core.items())
-                if len(core) == 2 and realiser.realise(tuple(core), core, deadline) is None:
-                    for cut in realiser.pair_table(*core, deadline):
+                pair = tuple(core)
+                if (
+                    len(pair) == 2
+                    and realiser.tabled(*pair)
+                    and realiser.realise(pair, core, deadline) is None
+                ):
+                    for cut in realiser.pair_table(*pair, deadline):
                         master.forbid(cut)
             if repair and assignment is not None:
                 values, _ = realiser.repair(g, mine, deadline)

@@ -18,6 +18,11 @@ from assembly_cell.planners.grasp.csp import GraspProblem
 from assembly_cell.scenarios.errors import InfeasibleError
 
 _UNKNOWN = object()
+PAIR_TABLE_MAX = 20_000
+"""Pair tables are made for two variables with at most this many pairs of labels. Past it a
+table costs more than the cuts it saves: grid-3x3's two holders have 334 to 409 labels and
+about 4,500 values each (110,000 to 170,000 pairs of labels, and an arm check per value and
+partner label), where stairs-25's have at most 98 labels (9,604 pairs)."""
 Pins = Mapping[int, int]
 """{variable index: label code} the variable's value must realise."""
 
@@ -110,6 +115,10 @@ class Realiser:
             elif self.realise(tuple(scope), rest, deadline) is None:
                 core = rest
         return [core]
+
+    def tabled(self, a: int, b: int) -> bool:
+        """Whether variables a and b are small enough for a pair table (`PAIR_TABLE_MAX`)."""
+        return len(self.by_label[a]) * len(self.by_label[b]) <= PAIR_TABLE_MAX
 
     def pair_table(self, a: int, b: int, deadline: float | None = None) -> frozenset:
         """Every pair of labels of variables a and b (of one operation) that no two values
