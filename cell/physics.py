@@ -23,12 +23,15 @@ import logging
 import math
 import time
 from collections.abc import Callable
+from dataclasses import replace
 
 import mujoco
 import numpy as np
 
-from assembly_cell.cell.correction import GripperIK
+from assembly_cell.cell.carry_watch import CarryRecord, CarryWatch, carried_group
+from assembly_cell.cell.correction import GripperIK, shifted
 from assembly_cell.cell.corrective_moves import CorrectiveMoves
+from assembly_cell.cell.load_shares import share_wrenches
 from assembly_cell.cell.noise import perturb_parts
 from assembly_cell.cell.records import ExecutionParams as ExecutionParams
 from assembly_cell.cell.records import ExecutionRecord as ExecutionRecord
@@ -104,7 +107,9 @@ class _Runner(CorrectiveMoves):
         self.mass = m.body_mass[self.part_body].copy()
         self.weight = -m.opt.gravity * self.mass[:, None]
         self.payload: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] = []
+        self.shared: list[tuple[tuple[int, ...], np.ndarray, np.ndarray, np.ndarray]] = []
         self.gripper = [r.arm_link_5 for r in world.robots]
+        self.tcp = np.array([r.tcp_site for r in world.robots], dtype=int)
         self.held = np.zeros(len(world.parts), bool)
         self.d.qfrc_applied[:] = 0.0
         self.arm_dofs = np.array([r.dof_adr[3:CONFIG_DIM] for r in world.robots], dtype=int)
@@ -114,7 +119,12 @@ class _Runner(CorrectiveMoves):
         self.effort = np.abs(m.jnt_actfrcrange[m.dof_jntid[joints], 1])
         self.peak = np.zeros(self.effort.shape)
         self.peak_demand = np.zeros(self.effort.shape)
+        self.applied = np.zeros(self.effort.shape)
+        self.demand = np.zeros(self.effort.shape)
+        self.watch: CarryWatch | None = None
+        self.carries: list[CarryRecord] = []
         self.jacp = np.zeros((3, m.nv))
+        self.jacr = np.zeros((3, m.nv))
         self.fasten_errors: list[tuple[str, str, float, float]] = []
         self.grasp_errors: list[tuple[int, str, float, float]] = []
         self.planned_grasp: dict[int, tuple[str, Pose]] = {}
@@ -154,11 +164,13 @@ class _Runner(CorrectiveMoves):
                     continue
                 for lead, joints in self.leads:
                     d.ctrl[ids[joints]] = path.sample(t + lead)[joints]
-            if self.payload:
+            if self.payload or self.shared:
                 self._compensate_payload()
             mujoco.mj_step(m, d)
             self.steps += 1
             self._efforts()
+            if self.watch is not None:
+                self.watch.sample()
             self._contacts()
             if self.steps % self.p.check_every == 0:
                 self._check_drops()
@@ -205,15 +217,18 @@ class _Runner(CorrectiveMoves):
             if d.eq_active[eq]
         ]
         index = {n: k for k, n in enumerate(self.names)}
-        payload = []
+        payload, shared = [], []
         for group in weld_groups(self.names, welds):
             robots = sorted({i for n in group for i in holders.get(n, ())})
             members = np.array(sorted(index[n] for n in group), dtype=int)
             mass = self.mass[members]
-            for i in robots:
-                share = self.weight[members].sum(axis=0) / len(robots)
-                payload.append((i, self.part_body[members], mass / mass.sum(), share))
+            weight = self.weight[members].sum(axis=0)
+            if len(robots) == 1:
+                payload.append((robots[0], self.part_body[members], mass / mass.sum(), weight))
+            elif robots:
+                shared.append((tuple(robots), self.part_body[members], mass / mass.sum(), weight))
         self.payload = payload
+        self.shared = shared
         d.ctrl[self.ff_ids.ravel()] = 0.0
         self.held = self._held_parts()
 
@@ -222,13 +237,23 @@ class _Runner(CorrectiveMoves):
         gripper at the group's centre of mass (a point Jacobian is affine in the point, so the
         sum over the members' centres equals the total weight at their centre of mass), on the
         holder's five arm joints only, clamped by the actuators' control range and, with the
-        servo and the links' gravity compensation, by the joints' efforts."""
+        servo and the links' gravity compensation, by the joints' efforts. A group held by
+        several robots is shared by the minimum-norm distribution (cell.load_shares, what the
+        grasp planners check): holder i feeds J^T (f_i, m_i) at its TCP forward."""
         d, m = self.d, self.m
         commands = np.zeros(self.ff_ids.shape)
         for i, bodies, fractions, share in self.payload:
             com = fractions @ d.xipos[bodies]
             mujoco.mj_jac(m, d, self.jacp, None, com, self.gripper[i])
             commands[i] += self.jacp[:, self.arm_dofs[i]].T @ share
+        for robots, bodies, fractions, weight in self.shared:
+            com = fractions @ d.xipos[bodies]
+            points = d.site_xpos[self.tcp[list(robots)]]
+            forces, moments = share_wrenches(points, com, float(np.linalg.norm(weight)))
+            for i, point, f, mo in zip(robots, points, forces, moments, strict=True):
+                mujoco.mj_jac(m, d, self.jacp, self.jacr, point, self.gripper[i])
+                dofs = self.arm_dofs[i]
+                commands[i] += self.jacp[:, dofs].T @ f + self.jacr[:, dofs].T @ mo
         d.ctrl[self.ff_ids.ravel()] = commands.ravel()
 
     def _efforts(self) -> None:
@@ -240,6 +265,7 @@ class _Runner(CorrectiveMoves):
         demand = np.abs(demand + d.qfrc_gravcomp[self.arm_dofs]) / self.effort
         np.maximum(self.peak, applied, out=self.peak)
         np.maximum(self.peak_demand, demand, out=self.peak_demand)
+        self.applied, self.demand = applied, demand
 
     def _contacts(self) -> None:
         d = self.d
@@ -358,6 +384,16 @@ class _Runner(CorrectiveMoves):
         if failures:
             raise StepFailure("joints out of tolerance: " + "; ".join(failures))
 
+    def _kept(self, move: Move) -> Move:
+        """A carrying holder's move with the offset its last correction left kept throughout:
+        the holders of one assembly must move as one, so none blends its own correction out
+        while the others hold on to theirs."""
+        start = self.offset.get(move.robot)
+        if start is None or move.path.duration <= 0:
+            return move
+        path = shifted(move.path, start, start)
+        return move if path is None else replace(move, path=path)
+
     def _names(self, part: str) -> str:
         self._index(part)
         return part
@@ -374,9 +410,20 @@ class _Runner(CorrectiveMoves):
         elif isinstance(step, Parallel):
             for mv in step.moves:
                 self._robot(mv.robot)
-            moves = [self._corrected(mv, upcoming) for mv in step.moves]
+            carried = carried_group(self, step.robots)
+            holders = carried[0] if carried is not None else ()
+            moves = [
+                self._kept(mv) if mv.robot in holders else self._corrected(mv, upcoming)
+                for mv in step.moves
+            ]
             span = max(mv.path.duration + mv.settle_s for mv in moves)
-            self.advance(span, [(mv.robot, self._tracked(mv.robot, mv.path)) for mv in moves])
+            self.watch = CarryWatch.start(self, moves)
+            try:
+                self.advance(span, [(mv.robot, self._tracked(mv.robot, mv.path)) for mv in moves])
+            finally:
+                if self.watch is not None:
+                    self.carries.append(self.watch.record(self.current))
+                self.watch = None
             self._moved(moves)
         elif isinstance(step, Grip):
             self.grasp(step.robot, step.part, step.gripper_T_part)
@@ -499,4 +546,5 @@ def execute_schedule(
         peak_effort=tuple(tuple(float(v) for v in row) for row in runner.peak),
         peak_demand=tuple(tuple(float(v) for v in row) for row in runner.peak_demand),
         corrections=tuple(runner.corrections),
+        carries=tuple(runner.carries),
     )

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from assembly_cell.cell.carry_watch import CarryRecord
 from assembly_cell.cell.success import weld_groups
 from assembly_cell.scenarios.errors import InputError
 from assembly_cell.scenarios.poses import Pose
@@ -92,6 +93,8 @@ class ExecutionRecord:
     peak_effort: tuple[tuple[float, ...], ...] = ()
     peak_demand: tuple[tuple[float, ...], ...] = ()
     corrections: tuple[tuple[int, str, float], ...] = ()
+    carries: tuple[CarryRecord, ...] = ()
+    """Every carry by several holders (cell.carry_watch): pose errors, joint loads."""
 
     @property
     def realtime_factor(self) -> float:

@@ -3,21 +3,9 @@
 Every stability decision of the grasp planners goes through `holders_can_hold`, so that a
 stronger model (the arm's joint torques) replaces the wrist check in one place.
 
-Load-share model (docs/holders.md). k holders grasp the assembly at TCP points p_1..p_k (world
-frame); each applies a force f_i and a moment m_i at its TCP. Together they balance the weight
-W = m g (downwards, at the centre of mass c):
-
-    sum_i f_i = -W,    sum_i (m_i + (p_i - c) x f_i) = 0.
-
-Of the wrenches that balance it, the planner takes the one of minimum weighted norm
-
-    sum_i |f_i|^2 + |m_i|^2 / L^2,    L = LOAD_SHARE_LENGTH = M_max / F_max,
-
-the least-effort distribution for a gripper that holds at most M_max = 1 N m (the wrist's effort
-limit) and F_max = 0.5 kg x g (the arm's rated payload): no internal squeeze, and each holder's
-share in proportion to what it can bear. One holder gets the whole weight and its moment about
-the TCP, |m_1| = m g |lever_xy| (`scenarios.grasps.grasp_torque`); a uniform bar held at both
-ends gives each end half the weight and no moment.
+Load-share model (docs/holders.md, cell.load_shares): the minimum-norm distribution of the
+weight over the holders' wrenches at their TCPs, the least-effort split with no internal
+squeeze; physics feeds the same shares forward.
 
 A set of holders can hold the assembly when its grasps are distinct and every holder's moment
 is within the gripper torque limit (the wrist check of scenarios.grasps, per share). The forces
@@ -31,6 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from assembly_cell.cell.load_shares import LOAD_SHARE_LENGTH as LOAD_SHARE_LENGTH
+from assembly_cell.cell.load_shares import share_wrenches as share_wrenches
+from assembly_cell.cell.load_shares import shares_batch as _shares_batch
 from assembly_cell.cell.statics import ArmStatics
 from assembly_cell.planners.grasp.csp import Label
 from assembly_cell.scenarios.geometry import GRAVITY, assembly_mass_com
@@ -38,10 +29,6 @@ from assembly_cell.scenarios.grasps import GRIPPER_TORQUE_LIMIT, task_grasps
 from assembly_cell.scenarios.poses import Pose
 from assembly_cell.scenarios.task import Task
 
-RATED_PAYLOAD_KG = 0.5
-"""The YouBot arm's rated payload (kg, KUKA's data sheet)."""
-LOAD_SHARE_LENGTH = GRIPPER_TORQUE_LIMIT / (RATED_PAYLOAD_KG * GRAVITY)
-"""L (m) of the load-share norm: the gripper's moment capacity over its force capacity."""
 MAX_HOLDERS = 2
 """The most holders one variable may need. With two, the joint stability of a set is a binary
 constraint between the two holder variables, which every solver already handles (it is folded
@@ -65,41 +52,6 @@ class Share:
     def torque(self) -> float:
         """The moment's magnitude (N m), what the wrist check bounds."""
         return float(np.linalg.norm(self.moment))
-
-
-def share_wrenches(
-    points: np.ndarray, com, weight: float, length: float = LOAD_SHARE_LENGTH
-) -> tuple[np.ndarray, np.ndarray]:
-    """The minimum-norm shares (forces (k, 3) N, moments (k, 3) N m at the points) of a weight
-    `weight` (N) at `com` held at TCP points (k, 3), all in the world frame (m)."""
-    forces, moments = _shares_batch(np.asarray(points, dtype=float)[None], com, weight, length)
-    return forces[0], moments[0]
-
-
-def _shares_batch(points: np.ndarray, com: np.ndarray, weight: float, length: float):
-    """Minimum-norm shares for N sets of k TCP points: points (N, k, 3), com (N, 3) or (3,).
-
-    Solves A y = b with y_i = (f_i, m_i / L), A_i = [[I, 0], [[r_i]x, L I]], r_i = p_i - c,
-    b = (W up, 0) by y = A^T (A A^T)^-1 b (A A^T is 6 x 6 and invertible for L > 0).
-    Returns forces (N, k, 3) and moments (N, k, 3)."""
-    points = np.asarray(points, dtype=float)
-    n, k, _ = points.shape
-    r = points - np.broadcast_to(np.asarray(com, dtype=float), (n, 3))[:, None, :]
-    cross = np.zeros((n, k, 3, 3))
-    cross[..., 0, 1], cross[..., 0, 2] = -r[..., 2], r[..., 1]
-    cross[..., 1, 0], cross[..., 1, 2] = r[..., 2], -r[..., 0]
-    cross[..., 2, 0], cross[..., 2, 1] = -r[..., 1], r[..., 0]
-    eye = np.eye(3)
-    a = np.zeros((n, k, 6, 6))
-    a[..., :3, :3] = eye
-    a[..., 3:, :3] = cross
-    a[..., 3:, 3:] = length * eye
-    aat = np.einsum("nkij,nklj->nil", a, a)
-    b = np.zeros((n, 6))
-    b[:, 2] = weight
-    lam = np.linalg.solve(aat, b[..., None])[..., 0]
-    y = np.einsum("nkji,nj->nki", a, lam)
-    return y[..., :3], y[..., 3:] * length
 
 
 def _decide(moments: np.ndarray, torque_limit: float) -> np.ndarray:
