@@ -123,6 +123,7 @@ class _Runner(CorrectiveMoves):
         self.demand = np.zeros(self.effort.shape)
         self.watch: CarryWatch | None = None
         self.carries: list[CarryRecord] = []
+        self.gripped_early: list[Grip] = []
         self.jacp = np.zeros((3, m.nv))
         self.jacr = np.zeros((3, m.nv))
         self.fasten_errors: list[tuple[str, str, float, float]] = []
@@ -339,19 +340,48 @@ class _Runner(CorrectiveMoves):
     def grasp(self, robot: int, part: str, gripper_T_part: Pose | None = None) -> None:
         """Close the fingers for `grip_s`, then weld the part where it is between them; the
         error against the planned grasp (`gripper_T_part`, if given) is recorded."""
-        self._robot(robot)
-        k = self._index(part)
-        self._fingers(robot, 0.0)
+        self.grasp_together([(robot, part, gripper_T_part)])
+
+    def grasp_together(self, grips) -> None:
+        """`grasp` for several (robot, part, planned grasp) at once: every gripper closes in
+        the same `grip_s`, then every weld turns on. Robots that take one assembly together
+        must: the first to weld alone would feed the whole weight forward through its own
+        arm while the others' fingers still close."""
+        for robot, part, _ in grips:
+            self._robot(robot)
+            self._index(part)
+            self._fingers(robot, 0.0)
         self.advance(self.p.grip_s)
-        self.picked[k] = True
-        self.ref_z[k] = self.d.qpos[self.part_qadr[k] + 2]
-        eq = activate_magnet(self.w, robot, part)
-        if gripper_T_part is not None:
-            self.planned_grasp[robot] = (part, gripper_T_part)
-            seated = Pose(self.m.eq_data[eq, 3:6], self.m.eq_data[eq, 6:10])
-            dp, da = seated.distance(gripper_T_part)
-            self.grasp_errors.append((robot, part, float(dp), math.degrees(float(da))))
+        for robot, part, gripper_T_part in grips:
+            k = self._index(part)
+            self.picked[k] = True
+            self.ref_z[k] = self.d.qpos[self.part_qadr[k] + 2]
+            eq = activate_magnet(self.w, robot, part)
+            if gripper_T_part is not None:
+                self.planned_grasp[robot] = (part, gripper_T_part)
+                seated = Pose(self.m.eq_data[eq, 3:6], self.m.eq_data[eq, 6:10])
+                dp, da = seated.distance(gripper_T_part)
+                self.grasp_errors.append((robot, part, float(dp), math.degrees(float(da))))
         self._update_payload()
+
+    def _grips_together(self, step: Grip) -> list[Grip]:
+        """The grip and the Grip steps right after it that take the same weld group (the
+        same part or parts welded to it) with other robots: the holders of one assembly,
+        which close together."""
+        welds = [
+            (self.names[a], self.names[b])
+            for (a, b), eq in zip(self.w.joint_pairs, self.w.joint_weld_ids, strict=True)
+            if self.d.eq_active[eq]
+        ]
+        group = next((g for g in weld_groups(self.names, welds) if step.part in g), {step.part})
+        grips = [step]
+        for later in self.steps_list[self.current + 1 :]:
+            if not isinstance(later, Grip) or later.part not in group:
+                break
+            if later.robot in {g.robot for g in grips}:
+                break
+            grips.append(later)
+        return grips
 
     def release(self, robot: int, part: str) -> None:
         self._robot(robot)
@@ -426,7 +456,12 @@ class _Runner(CorrectiveMoves):
                 self.watch = None
             self._moved(moves)
         elif isinstance(step, Grip):
-            self.grasp(step.robot, step.part, step.gripper_T_part)
+            if step in self.gripped_early:
+                self.gripped_early.remove(step)
+            else:
+                grips = self._grips_together(step) if self.steps_list else [step]
+                self.gripped_early += grips[1:]
+                self.grasp_together([(g.robot, g.part, g.gripper_T_part) for g in grips])
         elif isinstance(step, Release):
             self.release(step.robot, step.part)
             self.advance(self.p.grip_s)

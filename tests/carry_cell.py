@@ -1,12 +1,12 @@
-"""A small cell for the several-holder physics tests: three YouBots and one pine bar.
+"""A small cell for the several-holder tests: three YouBots and one beech bar.
 
-The bar (0.70 x 0.02 x 0.06 m, pine of 500 kg/m^3: 0.42 kg) lies on its long edge along x.
+The bar (0.70 x 0.02 x 0.08 m, beech of 720 kg/m^3: 0.806 kg) lies on its long edge along x.
 Robots 0 and 1 stand at its ends facing each other and grasp it from above 0.28 m either side
-of its centre, fingers closing across its 20 mm width. Held at an end, its weight's lever
-(0.28 m x 4.12 N = 1.15 N m) exceeds the 1 N m wrist limit: no single end grasp holds it, two
-do. Robot 2 stands at its +y side, ready to take over robot 1's place with a grasp at the
-centre. Every configuration comes from the analytic IK (cell.kinematics) and is checked by the
-MuJoCo collision queries in the tests that use it.
+of its centre, fingers closing across its 20 mm width. Held at one end, its weight's lever
+(0.28 m x 7.91 N = 2.22 N m) is beyond the wrist (1 N m, joint 5) and joint 4 (2 N m): no
+single end grasp holds it, two do. Robot 2 stands at its +y side, ready to take over robot
+1's place with a grasp at the centre. Every configuration comes from the analytic IK
+(cell.kinematics); the carries are planned (and checked by MuJoCo) by planners.motion.carry.
 """
 
 from __future__ import annotations
@@ -17,16 +17,17 @@ import numpy as np
 
 from assembly_cell.cell.kinematics import JOINT1_FORWARD, ik_for_base, world_T_tcp_matrix
 from assembly_cell.cell.steps import Grip, Move, Parallel
+from assembly_cell.planners.motion.carry import plan_carry
 from assembly_cell.planners.motion.planning import TimedPath, time_parameterize
 from assembly_cell.planners.scheduling.easing import eased
-from assembly_cell.scenarios.poses import Pose
+from assembly_cell.scenarios.poses import Pose, rpy_to_quat
 from assembly_cell.scenarios.task import Geom, Part
 
-LENGTH, WIDTH, HEIGHT = 0.70, 0.02, 0.06
-PINE_KG_M3 = 500.0
+LENGTH, WIDTH, HEIGHT = 0.70, 0.02, 0.08
+BEECH_KG_M3 = 720.0
 GRASP_X = 0.28
 """The end grasps' distance (m) from the bar's centre."""
-REACH = 0.25
+REACH = 0.20
 """Horizontal distance (m) of each TCP from its robot's joint-1 axis."""
 JOINT1_AHEAD = JOINT1_FORWARD
 """The joint-1 axis's distance (m) ahead of the base centre (0.167 m)."""
@@ -37,7 +38,7 @@ ABOVE = 0.05
 
 BAR = Part(
     "bar",
-    PINE_KG_M3 * LENGTH * WIDTH * HEIGHT,
+    BEECH_KG_M3 * LENGTH * WIDTH * HEIGHT,
     (Geom("box", (LENGTH / 2, WIDTH / 2, HEIGHT / 2)),),
     Pose((0.0, 0.0, HEIGHT / 2)),
 )
@@ -112,3 +113,44 @@ def approach_and_grip(pre: list[np.ndarray], at: list[np.ndarray], robots: list[
 def hold(configs: dict[int, np.ndarray], seconds: float) -> Parallel:
     """Every listed robot holds still for `seconds`."""
     return Parallel(tuple(Move(r, still(q), settle_s=seconds) for r, q in configs.items()))
+
+
+LIFT_M = 0.08
+"""How high the two end holders lift the bar (m)."""
+START = BAR.world_T_initial
+LIFTED = Pose(START.pos + [0.0, 0.0, LIFT_M])
+AWAY = Pose(LIFTED.pos + [0.2, 0.3, 0.03], rpy_to_quat(0.0, 0.0, math.radians(30)))
+"""Where the carry takes the lifted bar: 0.36 m across, 0.03 m up, turned 30 degrees."""
+
+
+def plan(checker, starts, world_T_from: Pose, world_T_to: Pose, others=()):
+    """The two-holder carry of the bar from one pose to another (asserted found)."""
+    carry = plan_carry(
+        checker,
+        starts,
+        ["bar"] * len(starts),
+        [BAR],
+        {"bar": world_T_from},
+        [world_T_from, world_T_to],
+        others,
+    )
+    assert carry.found, carry.reason
+    return carry
+
+
+def carried(carry, robots=(0, 1), name: str = "carry") -> Parallel:
+    return Parallel(
+        tuple(Move(r, p) for r, p in zip(robots, carry.paths(), strict=True)), name=name
+    )
+
+
+def lift_steps(checker, others=()):
+    """Robots 0 and 1 lower their grippers onto the bar's ends, grip it together and lift it
+    by LIFT_M: (steps, the lift's carry, the robots' starting configurations)."""
+    q0, q1 = end_grasps()
+    lift = plan(checker, [q0, q1], START, LIFTED, others)
+    steps = (
+        *approach_and_grip([above(q0), above(q1)], [q0, q1], [0, 1]),
+        carried(lift, name="lift"),
+    )
+    return steps, lift, [above(q0), above(q1)]

@@ -4,10 +4,11 @@ import math
 
 import numpy as np
 import pytest
-from carry_cell import BAR, HEIGHT, end_grasps
+from carry_cell import AWAY, BAR, HEIGHT, LIFTED, START, end_grasps
 
 from assembly_cell.cell.collision import CollisionChecker
 from assembly_cell.cell.kinematics import HOME, world_T_tcp_matrix
+from assembly_cell.cell.statics import ArmStatics
 from assembly_cell.cell.world import World
 from assembly_cell.planners.motion.carry import (
     CarryLimits,
@@ -17,9 +18,7 @@ from assembly_cell.planners.motion.carry import (
 from assembly_cell.scenarios.errors import InputError
 from assembly_cell.scenarios.poses import Pose, rpy_to_quat
 
-START = BAR.world_T_initial
-UP = Pose(START.pos + [0.0, 0.0, 0.10])
-AWAY = Pose(UP.pos + [0.2, 0.3, 0.05], rpy_to_quat(0.0, 0.0, math.radians(30)))
+UP = LIFTED
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +35,7 @@ def lifted(checker):
 
 
 def test_the_grippers_stay_fixed_to_the_assembly_all_along(checker, lifted):
-    """A lift of 0.10 m then a carry 0.36 m sideways, 0.05 m up and 30 degrees round: at every
+    """A lift of 0.08 m then a carry 0.36 m sideways, 0.03 m up and 30 degrees round: at every
     checked sample both TCPs sit where the assembly's motion takes them (FK to 1e-9), the
     bases ride along with the planar motion and the arm joints never jump."""
     e0, e1 = lifted.sample_configs[:, -1]
@@ -62,27 +61,35 @@ def test_the_grippers_stay_fixed_to_the_assembly_all_along(checker, lifted):
 
 
 def test_the_holders_share_one_clock_within_the_speed_limits(lifted):
-    """Both paths have the same times; the lift of 0.10 m at 0.1 m/s takes 1.0 s at constant
-    speed, 1.5 s eased; no joint moves faster than half the arm's 1.57 rad/s."""
+    """Both paths have the same times; the lift of 0.08 m at 0.1 m/s takes 0.8 s at constant
+    speed, 1.2 s eased; no joint moves faster than half the arm's 1.57 rad/s."""
     a, b = lifted.paths()
     np.testing.assert_array_equal(a.times, b.times)
-    assert lifted.duration == pytest.approx(1.5, abs=1e-9)
+    assert lifted.duration == pytest.approx(1.2, abs=1e-9)
     speed = np.abs(np.diff(lifted.configs[..., 3:], axis=1)) / np.diff(lifted.times)[:, None]
     assert speed.max() <= CarryLimits().joint_velocity * 1.5 + 1e-9
-    # eased: over the first 25 ms of 1.5 s (u = 1/60) the speed is (3 u - 2 u^2) / 1.5 =
-    # 0.033 of the peak in progress; the arm joints, linear between 1 cm samples, within 0.05
+    # eased: over the first 25 ms of 1.2 s (u = 1/48) the speed is (3 u - 2 u^2) / 1.5 =
+    # 0.041 of the peak in progress; the arm joints, linear between 1 cm samples, within 0.06
     first = np.abs(lifted.configs[:, 1, 3:] - lifted.configs[:, 0, 3:]).max() / 0.025
-    assert first < 0.05 * speed.max()
+    assert first < 0.06 * speed.max()
     mid = lifted.assembly_at(lifted.duration / 2)
-    assert mid.pos[2] == pytest.approx(HEIGHT / 2 + 0.05, abs=1e-9)
+    assert mid.pos[2] == pytest.approx(HEIGHT / 2 + 0.04, abs=1e-9)
 
 
 def test_the_static_loads_are_the_arms_shares_of_the_weight(lifted):
-    """Each end holds half of 0.42 kg (2.06 N) and no moment: joint 2 carries the most, about
-    0.6 of its 9.5 N m with the arm's own links, and the two mirrored holders alike."""
-    peak = lifted.loads.max(axis=1)
-    np.testing.assert_allclose(peak[0], peak[1], atol=1e-9)
-    assert 0.55 < peak[0, 1] < 0.65 and peak.max() == peak[0, 1]
+    """Each end holds half of 0.806 kg (3.955 N) and no moment (the minimum-norm shares of a
+    symmetric hold): on joint 2, whose axis is 0.033 m ahead of joint 1 while the TCP is 0.20 m
+    ahead of it, that is 3.955 N x 0.167 m = 0.660 N m more than the arm's own links need;
+    the two mirrored holders alike."""
+    statics = ArmStatics()
+    for k in (0, -1):
+        for i in range(2):
+            q = lifted.sample_configs[i, k]
+            loaded = lifted.loads[i, k] * statics.effort
+            own = np.abs(statics.torques(q))
+            assert loaded[1] - own[1] == pytest.approx(BAR.mass * 9.81 / 2 * 0.167, abs=2e-3)
+    np.testing.assert_allclose(lifted.loads[0], lifted.loads[1], atol=1e-9)
+    assert lifted.loads.max() < 0.6
 
 
 def test_a_lift_out_of_reach_fails_where_the_arms_give_out(checker):
