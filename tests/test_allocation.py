@@ -111,3 +111,58 @@ def test_inconsistent_transfer_is_a_plan_error(stairs):
     broken = Plan(plan.task, "", "test", 0, values, plan.links)
     with pytest.raises(PlanFileError, match="riser1"):
         allocate(stairs, broken)
+
+
+def two_holder_plan(task, swap: bool = False) -> Plan:
+    """stairs-2 with stairs1 held by two robots at step2: the robots that brought the landing
+    and riser1 to step1 keep their grasps (two transfer links), or riser1's grasp is passed
+    to a free robot by a holder swap at step1's site (grasp 1 of riser1)."""
+    plan = plan_for(task)
+    values = dict(plan.values)
+    values[Variable(6, "stairs1", 1)] = values[Variable(3, "riser1")]
+    links = [link for link in plan.links if link.assembly != "stairs1"]
+    links.append(LinkState(3, 6, "stairs1", True, True, holder=0))
+    if swap:
+        taker = Holding(Label("riser1", 1), config(0.5, 0.5))
+        values[Variable(6, "stairs1", 1)] = taker
+        step = HandoffStep(values[Variable(3, "riser1")], taker)
+        links.append(LinkState(3, 6, "stairs1", False, False, (step,), holder=1, swap=True))
+    else:
+        links.append(LinkState(3, 6, "stairs1", True, True, holder=1))
+    return Plan(task.name, "", "test", 0, values, tuple(links))
+
+
+def test_an_input_held_by_two_robots_is_brought_by_both_and_kept_by_both(stairs):
+    """After step1 the landing's and riser1's robots both keep stairs1 (tread1's leaves); both
+    bring it to step2 and both keep the finished stairs: four robots busy at most."""
+    alloc = allocate(stairs, two_holder_plan(stairs))
+    ops = {e.op: e for e in alloc.events if isinstance(e, Assemble)}
+    landing, riser1, tread1 = (
+        alloc.robot_of[Variable(3, a)] for a in ("landing", "riser1", "tread1")
+    )
+    assert (ops[3].keeper, ops[3].also_keep) == (landing, (riser1,))
+    assert alloc.robot_of[Variable(6, "stairs1", 0)] == landing
+    assert alloc.robot_of[Variable(6, "stairs1", 1)] == riser1
+    assert tread1 not in (landing, riser1)
+    assert (ops[6].keeper, ops[6].also_keep) == (landing, (riser1,))
+    assert len(ops[6].members) == 4 and alloc.max_busy == 4
+    assert busy_profile(alloc)[-1] == 2
+
+
+def test_a_holder_swap_passes_one_grasp_while_the_other_holds(stairs):
+    alloc = allocate(stairs, two_holder_plan(stairs, swap=True))
+    riser1 = alloc.robot_of[Variable(3, "riser1")]
+    [swap] = [e for e in alloc.events if isinstance(e, Pass)]
+    assert swap.swap and swap.giver == riser1 and swap.taker != riser1
+    assert alloc.robot_of[Variable(6, "stairs1", 1)] == swap.taker
+    ops = {e.op: e for e in alloc.events if isinstance(e, Assemble)}
+    assert ops[3].also_keep == (riser1,)
+    assert ops[6].also_keep == (swap.taker,)
+
+
+def test_a_holder_whose_grasp_nobody_holds_is_refused_with_a_message(stairs):
+    plan = two_holder_plan(stairs)
+    values = dict(plan.values)
+    values[Variable(6, "stairs1", 1)] = Holding(Label("riser1", 7), config(0.5, 0.5))
+    with pytest.raises(PlanFileError, match="no input of 'step1' holds"):
+        allocate(stairs, Plan(plan.task, "", "test", 0, values, plan.links))

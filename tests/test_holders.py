@@ -261,7 +261,7 @@ def test_a_beam_no_gripper_holds_alone_gets_two_holders_and_two_transfer_links(b
     assert not stable_alone(task, "beam", labels, pose, 1.0).any()
     assert holders_can_hold(task, "beam", labels, pose, [h.config for h in held])
     assert verify_plan(plan, task, checker) == []
-    with pytest.raises(InfeasibleError, match="held by several robots"):
+    with pytest.raises(InfeasibleError, match="a pick by several holders is not scheduled"):
         allocate(task, plan)
 
 

@@ -54,6 +54,9 @@ class Assemble:
     members: tuple[Member, ...]
     keeper: int
     team_holds: bool = False
+    also_keep: tuple[int, ...] = ()
+    """Members that keep holding the output besides the keeper: its other holders (an output
+    held by several robots, docs/holders.md) and the givers of a holder swap that follows."""
 
 
 @dataclass(frozen=True)
@@ -67,6 +70,9 @@ class Pass:
     taker: int
     giver_holding: Holding
     taker_holding: Holding
+    swap: bool = False
+    """A step of a holder swap: at the former operation's site, while the assembly's other
+    holders keep holding it, the taker grasps and the giver lets go."""
 
 
 Event = Pick | Assemble | Pass
@@ -128,35 +134,32 @@ def _keeper(task: Task, plan: Plan, k: int, members: list[Member], link: LinkSta
 def allocate(task: Task, plan: Plan, parking: np.ndarray | None = None) -> Allocation:
     """Give every variable and hand-off of `plan` a robot of the task's team.
 
-    Inputs with several holders and holder swaps (docs/holders.md) are planned but not yet
-    executed: carrying one assembly by several robots is not scheduled, so such a plan is
-    refused here."""
-    several = sorted({(v.op, v.assembly) for v in plan.values if v.holder > 0})
-    swaps = [link for link in plan.links if link.swap]
-    if swaps and not several:
+    An input with several holders (docs/holders.md) is brought by all of them: each holder
+    carries its grasp on from the former operation, where a member of its team held it (the
+    grids: the structure stays where it is built and the robots holding it stay). Holder swaps
+    are `Pass` events with `swap`. A part picked by several robots, and a holder that would
+    have to join a held assembly without a swap, are not scheduled yet (refused here)."""
+    picked = sorted(v.op for v in plan.values if v.holder > 0 and task.sequence[v.op].initial)
+    if picked:
         raise InfeasibleError(
-            f"the plan regrasps {swaps[0].assembly!r} by a holder swap at "
-            f"{task.sequence[swaps[0].former].name!r}'s site; holder swaps are not scheduled "
+            f"the plan picks {task.sequence[picked[0]].output!r} with several robots at "
+            f"{task.sequence[picked[0]].name!r}; a pick by several holders is not scheduled "
             "yet, so the plan can be made (`plan`) but not executed"
-        )
-    if several:
-        names = ", ".join(f"{a!r} at {task.sequence[k].name!r}" for k, a in several[:3])
-        raise InfeasibleError(
-            f"the plan has {len(several)} inputs held by several robots ({names}"
-            f"{', ...' if len(several) > 3 else ''}); carrying an assembly together is not "
-            "scheduled yet, so the plan can be made (`plan`) but not executed"
         )
     robots = task.robots
     if parking is None:
         parking = parking_configurations(robots, task.cell_size)
     parking = np.asarray(parking, dtype=float)
     pool = _Pool(parking)
-    links = {link.former: (i, link) for i, link in enumerate(plan.links)}
-    holder: dict[str, tuple[int, Holding]] = {}
+    links_of: dict[int, list[tuple[int, LinkState]]] = {}
+    for i, link in enumerate(plan.links):
+        links_of.setdefault(link.former, []).append((i, link))
+    holder: dict[str, list[tuple[int, Holding]]] = {}
     robot_of: dict[Variable, int] = {}
     events: list[Event] = []
     for k, op in enumerate(task.sequence):
-        lid, link = links.get(k, (None, None))
+        own = sorted(links_of.get(k, []), key=lambda il: il[1].holder)
+        lid, link = own[0] if len(own) == 1 and not own[0][1].swap else (None, None)
         team: list[int] = []
         team_holds = False
         if op.initial:
@@ -165,7 +168,7 @@ def allocate(task: Task, plan: Plan, parking: np.ndarray | None = None) -> Alloc
             robot = pool.take(h.config, f"initial grasp {op.name!r}")
             events.append(Pick(k, robot, v, h))
             robot_of[v] = robot
-            holder[op.output] = (robot, h)
+            holder[op.output] = [(robot, h)]
             if link is not None and link.transfer:
                 wanted = plan.values[Variable(link.latter, op.output)].label
                 if wanted != h.label:
@@ -176,20 +179,17 @@ def allocate(task: Task, plan: Plan, parking: np.ndarray | None = None) -> Alloc
         else:
             members = []
             for a in op.inputs:
-                v = Variable(k, a)
                 if a not in holder:
                     raise PlanFileError(f"{op.name!r} needs {a!r}, which nobody holds")
-                robot, held = holder.pop(a)
-                h = plan.values[v]
-                if h.label != held.label:
-                    raise PlanFileError(
-                        f"{op.name!r}: the robot bringing {a!r} holds {held.label}, "
-                        f"the plan has {h.label}"
-                    )
-                members.append(Member(v, robot, h))
-                robot_of[v] = robot
+                members += _bringers(plan, k, op.name, a, holder.pop(a))
+            for m in members:
+                robot_of[m.variable] = m.robot
+            if own and link is None:
+                events += _kept_by_several(task, plan, k, members, own, pool, holder)
+                continue
             keeper = _keeper(task, plan, k, members, link)
             kept = next(m for m in members if m.robot == keeper)
+            also = _holders_too(task, k, members, keeper) if link is None else ()
             team_holds = (
                 link is not None
                 and not link.transfer
@@ -197,17 +197,17 @@ def allocate(task: Task, plan: Plan, parking: np.ndarray | None = None) -> Alloc
                 and link.world_T_handoff == op.world_T_goal
                 and np.array_equal(link.handoffs[0].giver.config, kept.holding.config)
             )
-            events.append(Assemble(k, tuple(members), keeper, team_holds))
-            team = [m.robot for m in members if m.robot != keeper]
+            events.append(Assemble(k, tuple(members), keeper, team_holds, also))
+            team = [m.robot for m in members if m.robot != keeper and m.robot not in also]
             if not team_holds:
                 for robot in team:
                     pool.give_back(robot)
-            holder[op.output] = (keeper, kept.holding)
+            holder[op.output] = [(keeper, kept.holding)]
         if link is not None and not link.transfer:
             if not link.handoffs:
                 raise PlanFileError(f"the regrasp of {op.output!r} has no hand-off steps")
             for s, step in enumerate(link.handoffs):
-                giver, held = holder.pop(op.output)
+                [(giver, held)] = holder.pop(op.output)
                 if held.label != step.giver.label:
                     raise PlanFileError(
                         f"hand-off {s} of {op.output!r}: the giver holds {held.label}, "
@@ -219,8 +219,97 @@ def allocate(task: Task, plan: Plan, parking: np.ndarray | None = None) -> Alloc
                     for robot in team:
                         pool.give_back(robot)
                 pool.give_back(giver)
-                holder[op.output] = (taker, step.taker)
+                holder[op.output] = [(taker, step.taker)]
     return Allocation(tuple(events), robot_of, pool.max_busy, robots)
+
+
+def _bringers(plan: Plan, k: int, name: str, a: str, incoming) -> list[Member]:
+    """The members bringing input `a` to operation k: one per holder variable, each the robot
+    that holds that variable's grasp (a holder carries its grasp on from the former)."""
+    members = []
+    holders = []
+    while Variable(k, a, len(holders)) in plan.values:
+        holders.append(Variable(k, a, len(holders)))
+    for v in holders:
+        h = plan.values[v]
+        found = [(r, held) for r, held in incoming if held.label == h.label]
+        if not found:
+            if len(incoming) == 1 and len(holders) == 1:
+                raise PlanFileError(
+                    f"{name!r}: the robot bringing {a!r} holds {incoming[0][1].label}, "
+                    f"the plan has {h.label}"
+                )
+            raise InfeasibleError(
+                f"{name!r}: holder {v.holder} of {a!r} grasps {h.label}, which none of its "
+                f"robots holds ({', '.join(str(held.label) for _, held in incoming)}); a robot "
+                "joining a held assembly is not scheduled yet"
+            )
+        members.append(Member(v, found[0][0], h))
+    if len(members) < len(incoming):
+        raise InfeasibleError(
+            f"{name!r}: {len(incoming)} robots hold {a!r} but {len(members)} bring it; "
+            "holders leaving a held assembly between operations are not scheduled yet"
+        )
+    return members
+
+
+def _holders_too(task: Task, k: int, members: list[Member], keeper: int) -> tuple[int, ...]:
+    """At the last operation (no link), the other holders of the keeper's input keep holding
+    the finished assembly with it: the input needed them, the larger output does too."""
+    kept = next(m for m in members if m.robot == keeper).variable.assembly
+    return tuple(m.robot for m in members if m.variable.assembly == kept and m.robot != keeper)
+
+
+def _kept_by_several(task, plan, k, members, own, pool, holder) -> list[Event]:
+    """Assembly operation k whose output leaves with several links, one per holder of the
+    latter (a transfer keeps a member's grasp; a holder swap at this site, Algorithm 2 for k
+    holders, passes a member's grasp to a free robot while the others hold on): the assemble
+    event and the swap's passes. The members that keep no grasp let go and leave."""
+    op = task.sequence[k]
+    keepers: list[tuple[int, Holding]] = []
+    passes: list[tuple[int, LinkState]] = []
+    for lid, link in own:
+        if link.transfer:
+            wanted = plan.values[Variable(link.latter, op.output, link.holder)].label
+            why = f"holder {link.holder}'s transfer of {op.output!r} grasps {wanted}"
+        elif link.swap and link.handoffs:
+            wanted = link.handoffs[0].giver.label
+            why = f"the holder swap of {op.output!r} gives with {wanted}"
+            passes.append((lid, link))
+        else:
+            raise InfeasibleError(
+                f"{op.name!r}: the regrasp of {op.output!r} for holder {link.holder} is "
+                "neither a transfer nor a holder swap; such a regrasp is not scheduled yet"
+            )
+        found = [m for m in members if m.holding.label == wanted]
+        if not found:
+            held = ", ".join(str(m.holding.label) for m in members)
+            raise PlanFileError(f"{why}, which no input of {op.name!r} holds ({held})")
+        if all(r != found[0].robot for r, _ in keepers):
+            keepers.append((found[0].robot, found[0].holding))
+    robots = [r for r, _ in keepers]
+    events: list[Event] = [Assemble(k, tuple(members), robots[0], False, tuple(robots[1:]))]
+    for m in members:
+        if m.robot not in robots:
+            pool.give_back(m.robot)
+    holding = list(keepers)
+    for lid, link in passes:
+        for s, step in enumerate(link.handoffs):
+            at = next(
+                (i for i, (_, held) in enumerate(holding) if held.label == step.giver.label), None
+            )
+            if at is None:
+                raise PlanFileError(
+                    f"swap step {s} of {op.output!r} gives with {step.giver.label}, "
+                    "which no holder holds"
+                )
+            giver = holding[at][0]
+            taker = pool.take(step.taker.config, f"swap step {s} of {op.output!r}")
+            events.append(Pass(lid, s, op.output, giver, taker, step.giver, step.taker, swap=True))
+            pool.give_back(giver)
+            holding[at] = (taker, step.taker)
+    holder[op.output] = holding
+    return events
 
 
 def busy_profile(allocation: Allocation) -> list[int]:
@@ -232,7 +321,7 @@ def busy_profile(allocation: Allocation) -> list[int]:
         if isinstance(e, Pick):
             holding.add(e.robot)
         elif isinstance(e, Assemble):
-            team = {m.robot for m in e.members} - {e.keeper}
+            team = {m.robot for m in e.members} - {e.keeper, *e.also_keep}
             if e.team_holds:
                 waiting = team
             else:

@@ -30,6 +30,11 @@ from assembly_cell.scenarios.grasps import task_grasps
 from assembly_cell.scenarios.poses import Pose
 from assembly_cell.scenarios.task import Task
 
+HOLD_ON_M = 1e-6
+"""A holder of a shared assembly stays when its TCP is this close (m) to the one needed."""
+HOLD_ON_RAD = 1e-6
+"""... and its orientation this close (rad)."""
+
 
 class EventSequence:
     """Plans the moves and grip steps of the allocation's events into a `CellState`."""
@@ -203,10 +208,15 @@ class EventSequence:
     def _bring(self, state: CellState, op, order) -> None:
         """Every member of `order` brings its input to the operation, in that order."""
         placed: list[np.ndarray] = []
+        shared = {m.variable.assembly for m in order if m.variable.holder > 0}
         for m in order:
             name = f"{op.name}: robot {m.robot} brings {m.variable.assembly}"
             exclude = exclude_key_variable(m.variable, m.holding.config)
             parts = self.task.assembly_parts(m.variable.assembly)
+            if m.variable.assembly in shared:
+                self._holds_on(state, m, name)
+                placed.extend(self.task.world_T_part(op, p).pos for p in parts)
+                continue
             centre = np.mean([self.task.world_T_part(op, p).pos for p in parts], axis=0)
             pre = None
             if placed:
@@ -233,6 +243,23 @@ class EventSequence:
                 self.parking.plan_move(state, m.robot, goal, name, exclude=exclude)
             placed.extend(self.task.world_T_part(op, p).pos for p in parts)
 
+    @staticmethod
+    def _holds_on(state: CellState, m, name: str) -> None:
+        """A holder of an input that several robots hold stays where it is: its grasp is the
+        one it held at the former operation, and the assembly is already at this operation's
+        pose (the grids build where they stand). A holder whose gripper is elsewhere would
+        have to carry the assembly together with the others, which is not scheduled yet."""
+        now, goal = world_T_tcp(state.q[m.robot]), world_T_tcp(m.holding.config)
+        dp, da = now.distance(goal)
+        if dp > HOLD_ON_M or da > HOLD_ON_RAD:
+            raise MotionPlanningError(
+                f"robot {m.robot} holds {m.variable.assembly!r} with others, {dp * 1000:.1f} mm "
+                f"from where the operation needs its gripper; carrying an assembly together "
+                "between operations is not scheduled yet",
+                name,
+                None,
+            )
+
     def _release_and_leave(self, state: CellState, op, e: Assemble, order) -> None:
         """Fasten the new joints; the keeper takes the output, the team lets go and leaves
         (or keeps holding, see `assemble`)."""
@@ -248,8 +275,10 @@ class EventSequence:
         output_poses = state.part_poses()
         output_parts = {p: output_poses[p] for p in self.task.assembly_parts(op.output)}
         grip = state.grip[e.keeper]
-        team = tuple(m.robot for m in order if m.robot != e.keeper)
+        team = tuple(m.robot for m in order if m.robot not in (e.keeper, *e.also_keep))
         state.take(e.keeper, grip, output_parts)
+        for robot in e.also_keep:
+            state.share(robot, state.grip[robot], output_parts)
         exclude_of = {m.robot: exclude_key_variable(m.variable, m.holding.config) for m in order}
         if team and e.team_holds:
             state.holding_team = HoldingTeam(op.name, team, exclude_of)
@@ -271,6 +300,9 @@ class EventSequence:
         name = f"hand-off {e.step} of {e.assembly}"
         giver_exclude = exclude_key_handoff(e.assembly, e.giver_holding.config)
         taker_exclude = exclude_key_handoff(e.assembly, e.taker_holding.config)
+        if e.swap:
+            self._swap(state, e, name, giver_exclude, taker_exclude)
+            return
         self.parking.plan_move(
             state,
             e.giver,
@@ -306,3 +338,29 @@ class EventSequence:
         self.parking.park(
             state, e.taker, f"{name}: taker robot {e.taker} waits aside", taker_exclude
         )
+
+    def _swap(self, state: CellState, e: Pass, name: str, giver_exclude, taker_exclude) -> None:
+        """A holder swap step where the assembly is (Algorithm 2 for k holders): the taker
+        approaches and grasps while every holder keeps holding, the giver lets go, retreats
+        and parks; the taker stays, a holder now."""
+        part = e.taker_holding.label.part
+        self.approach(
+            state,
+            e.taker,
+            e.taker_holding.config,
+            part,
+            f"{name}: taker robot {e.taker}",
+            taker_exclude,
+        )
+        given = state.grip[e.giver]
+        poses = state.part_poses()
+        parts = {p: poses[p] for p in self.task.assembly_parts(e.assembly)}
+        state.let_go(e.giver)
+        state.share(e.taker, part, parts)
+        tcp_T_part = world_T_tcp(e.taker_holding.config).inverse() @ parts[part]
+        gripper_T_part = Pose((0.0, 0.0, TCP_OFFSET)) @ tcp_T_part
+        state.steps.append(
+            Give(e.giver, given, e.taker, part, f"{name}: holders swap", gripper_T_part)
+        )
+        giver = f"{name}: giver robot {e.giver}"
+        self.retreat_and_park(state, e.giver, given, giver, giver_exclude)

@@ -127,6 +127,15 @@ class CellState:
                 if not self.held[r]:
                     del self.held[r]
 
+    def share(self, robot: int, part: str, parts: Mapping[str, Pose]) -> None:
+        """Robot grasps `part` of an assembly others hold too: it holds every part of `parts`
+        (world poses) with them (several holders, docs/holders.md)."""
+        tcp_T_world = world_T_tcp(self.q[robot]).inverse()
+        self.held[robot] = {n: tcp_T_world @ p for n, p in parts.items()}
+        self.grip[robot] = part
+        for n in parts:
+            self.resting.pop(n, None)
+
     def let_go(self, robot: int) -> str:
         """Robot opens its gripper; the part it gripped."""
         self.held.pop(robot, None)
