@@ -5,7 +5,12 @@ import pytest
 
 from assembly_cell.cell.steps import Move
 from assembly_cell.cell.world import parking_configurations
+from assembly_cell.planners.grasp.csp import Label, Variable
+from assembly_cell.planners.grasp.plan_file import Holding
 from assembly_cell.planners.motion.planning import time_parameterize
+from assembly_cell.planners.scheduling.allocation import Member
+from assembly_cell.planners.scheduling.errors import MotionPlanningError
+from assembly_cell.planners.scheduling.events import EventSequence
 from assembly_cell.planners.scheduling.results import MoveStat
 from assembly_cell.planners.scheduling.scheduler import Scheduler
 from assembly_cell.planners.scheduling.state import CellState, HoldingTeam
@@ -104,3 +109,30 @@ def test_undone_moves_leave_no_trace(planned):
     assert state.steps == [] and state.stats == [] and state.carried == {}
     np.testing.assert_array_equal(state.q, scheduler.spots)
     assert state.spot_of == {r: r for r in range(task.robots)} and state.moves == 0
+
+
+def test_two_holders_share_one_assembly_and_one_can_let_go(task, state):
+    """Robot 0 takes the landing, robot 1 shares it: both hold it at the same world pose (each
+    in its own TCP frame); robot 0 letting go leaves robot 1 holding it."""
+    landing = task.parts[0].name
+    pose = state.resting[landing]
+    state.take(0, landing, {landing: pose})
+    state.share(1, landing, {landing: pose})
+    assert set(state.held) == {0, 1} and state.grip == {0: landing, 1: landing}
+    assert landing not in state.resting
+    assert max(state.part_poses()[landing].distance(pose)) < 1e-9
+    assert max(state.part_poses(exclude_robot=0)[landing].distance(pose)) < 1e-9
+    assert state.let_go(0) == landing
+    assert state.held[1] and max(state.part_poses()[landing].distance(pose)) < 1e-9
+
+
+def test_a_holder_of_a_shared_input_stays_or_is_refused(task, state):
+    """A holder whose gripper already sits where the operation needs it stays (no move); one
+    whose gripper is elsewhere would have to carry the assembly with the others: refused."""
+    here = state.q[0].copy()
+    member = Member(Variable(6, "stairs1", 1), 0, Holding(Label("riser1", 0), here))
+    EventSequence._holds_on(state, member, "step2: robot 0 brings stairs1")
+    elsewhere = here + np.r_[0.1, 0.0, 0.0, np.zeros(5)]
+    member = Member(Variable(6, "stairs1", 1), 0, Holding(Label("riser1", 0), elsewhere))
+    with pytest.raises(MotionPlanningError, match="100.0 mm from where"):
+        EventSequence._holds_on(state, member, "step2: robot 0 brings stairs1")

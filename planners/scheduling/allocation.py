@@ -7,6 +7,11 @@ a chain of transfers), or gives it away at the hand-off location when it is a re
 is the robot of o whose grasp label the first hand-off's giver has). After an assembly operation
 every robot but the one carrying the output is free again. The last operation's output stays
 held (by the robot holding the largest input) so the finished assembly does not fall.
+
+Several holders (docs/holders.md): an input with k holder variables is brought by k members,
+each the robot that held that grasp at the former operation; an output that leaves with
+several links is kept by the members holding the transferred grasps (`Assemble.also_keep`),
+and a holder swap is a `Pass` with `swap` at the former's site while the others hold on.
 """
 
 from __future__ import annotations
@@ -276,6 +281,10 @@ def _kept_by_several(task, plan, k, members, own, pool, holder) -> list[Event]:
             wanted = link.handoffs[0].giver.label
             why = f"the holder swap of {op.output!r} gives with {wanted}"
             passes.append((lid, link))
+            for step in link.handoffs[1:]:
+                giver = [m for m in members if m.holding.label == step.giver.label]
+                if giver and all(r != giver[0].robot for r, _ in keepers):
+                    keepers.append((giver[0].robot, giver[0].holding))
         else:
             raise InfeasibleError(
                 f"{op.name!r}: the regrasp of {op.output!r} for holder {link.holder} is "
