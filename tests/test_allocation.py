@@ -166,3 +166,25 @@ def test_a_holder_whose_grasp_nobody_holds_is_refused_with_a_message(stairs):
     values[Variable(6, "stairs1", 1)] = Holding(Label("riser1", 7), config(0.5, 0.5))
     with pytest.raises(PlanFileError, match="no input of 'step1' holds"):
         allocate(stairs, Plan(plan.task, "", "test", 0, values, plan.links))
+
+
+def test_a_spare_that_held_in_between_leaves_after_the_swap(stairs):
+    """A swap in two steps: riser1's robot gives to a spare (riser1 grasp 2), then tread1's
+    robot (kept after step1 for it) gives to the goal taker (riser1 grasp 1). The spare is
+    not a holder of step2: it lets go after the last step; the landing's robot and the goal
+    taker bring stairs1 to step2."""
+    plan = two_holder_plan(stairs, swap=True)
+    values = dict(plan.values)
+    riser1, tread1 = values[Variable(3, "riser1")], values[Variable(3, "tread1")]
+    spare = Holding(Label("riser1", 2), config(0.7, 0.7))
+    goal = values[Variable(6, "stairs1", 1)]
+    steps = (HandoffStep(riser1, spare), HandoffStep(tread1, goal))
+    links = [link for link in plan.links if not link.swap]
+    links.append(LinkState(3, 6, "stairs1", False, False, steps, holder=1, swap=True))
+    alloc = allocate(stairs, Plan(plan.task, "", "test", 0, values, tuple(links)))
+    first, last = [e for e in alloc.events if isinstance(e, Pass)]
+    assert first.giver == alloc.robot_of[Variable(3, "riser1")]
+    assert last.giver == alloc.robot_of[Variable(3, "tread1")]
+    assert last.then_leaving == (first.taker,)
+    holders = {alloc.robot_of[Variable(6, "stairs1", h)] for h in (0, 1)}
+    assert holders == {alloc.robot_of[Variable(3, "landing")], last.taker}

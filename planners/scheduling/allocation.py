@@ -17,7 +17,7 @@ and a holder swap is a `Pass` with `swap` at the former's site while the others 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -77,7 +77,11 @@ class Pass:
     taker_holding: Holding
     swap: bool = False
     """A step of a holder swap: at the former operation's site, while the assembly's other
-    holders keep holding it, the taker grasps and the giver lets go."""
+    holders keep holding it, the `leaving` robots let go and leave, one at a time, then the
+    taker grasps and the giver lets go."""
+    leaving: tuple[int, ...] = ()
+    then_leaving: tuple[int, ...] = ()
+    """After the swap's last step: the robots that held in between (spares) let go and leave."""
 
 
 Event = Pick | Assemble | Pass
@@ -281,10 +285,11 @@ def _kept_by_several(task, plan, k, members, own, pool, holder) -> list[Event]:
             wanted = link.handoffs[0].giver.label
             why = f"the holder swap of {op.output!r} gives with {wanted}"
             passes.append((lid, link))
-            for step in link.handoffs[1:]:
-                giver = [m for m in members if m.holding.label == step.giver.label]
-                if giver and all(r != giver[0].robot for r, _ in keepers):
-                    keepers.append((giver[0].robot, giver[0].holding))
+            for step in link.handoffs:
+                for label in (step.giver.label, *(h.label for h in step.leaving)):
+                    held = [m for m in members if m.holding.label == label]
+                    if held and all(r != held[0].robot for r, _ in keepers):
+                        keepers.append((held[0].robot, held[0].holding))
         else:
             raise InfeasibleError(
                 f"{op.name!r}: the regrasp of {op.output!r} for holder {link.holder} is "
@@ -313,10 +318,28 @@ def _kept_by_several(task, plan, k, members, own, pool, holder) -> list[Event]:
                     "which no holder holds"
                 )
             giver = holding[at][0]
+            leaving = []
+            for h in step.leaving:
+                gone = [i for i, (_, held) in enumerate(holding) if held.label == h.label]
+                if gone:
+                    leaving.append(holding.pop(gone[0])[0])
+            at = next(i for i, (r, _) in enumerate(holding) if r == giver)
+            for robot in leaving:
+                pool.give_back(robot)
             taker = pool.take(step.taker.config, f"swap step {s} of {op.output!r}")
-            events.append(Pass(lid, s, op.output, giver, taker, step.giver, step.taker, swap=True))
+            events.append(
+                Pass(lid, s, op.output, giver, taker, step.giver, step.taker, True, tuple(leaving))
+            )
             pool.give_back(giver)
             holding[at] = (taker, step.taker)
+    if passes:
+        latter = {link.latter for _, link in own}.pop()
+        wanted = {plan.values[Variable(latter, op.output, link.holder)].label for _, link in own}
+        spares = tuple(r for r, held in holding if held.label not in wanted)
+        holding = [(r, held) for r, held in holding if held.label in wanted]
+        for robot in spares:
+            pool.give_back(robot)
+        events[-1] = replace(events[-1], then_leaving=spares)
     holder[op.output] = holding
     return events
 

@@ -342,7 +342,13 @@ class EventSequence:
     def _swap(self, state: CellState, e: Pass, name: str, giver_exclude, taker_exclude) -> None:
         """A holder swap step where the assembly is (Algorithm 2 for k holders): the taker
         approaches and grasps while every holder keeps holding, the giver lets go, retreats
-        and parks; the taker stays, a holder now."""
+        and parks; the taker stays, a holder now. The `leaving` holders let go and leave
+        first, one at a time; after the swap's last step, so do the spares that held in
+        between (`then_leaving`)."""
+        for robot in e.leaving:
+            released = state.let_go(robot)
+            state.steps.append(Release(robot, released, f"{name}: robot {robot} lets go"))
+            self.retreat_and_park(state, robot, released, f"{name}: robot {robot}")
         part = e.taker_holding.label.part
         self.approach(
             state,
@@ -364,3 +370,7 @@ class EventSequence:
         )
         giver = f"{name}: giver robot {e.giver}"
         self.retreat_and_park(state, e.giver, given, giver, giver_exclude)
+        for robot in e.then_leaving:
+            released = state.let_go(robot)
+            state.steps.append(Release(robot, released, f"{name}: robot {robot} lets go"))
+            self.retreat_and_park(state, robot, released, f"{name}: robot {robot}")
