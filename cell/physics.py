@@ -23,12 +23,15 @@ import logging
 import math
 import time
 from collections.abc import Callable
+from dataclasses import replace
 
 import mujoco
 import numpy as np
 
-from assembly_cell.cell.correction import GripperIK
+from assembly_cell.cell.carry_watch import CarryRecord, CarryWatch, carried_group
+from assembly_cell.cell.correction import GripperIK, shifted
 from assembly_cell.cell.corrective_moves import CorrectiveMoves
+from assembly_cell.cell.load_shares import share_wrenches
 from assembly_cell.cell.noise import perturb_parts
 from assembly_cell.cell.records import ExecutionParams as ExecutionParams
 from assembly_cell.cell.records import ExecutionRecord as ExecutionRecord
@@ -104,7 +107,9 @@ class _Runner(CorrectiveMoves):
         self.mass = m.body_mass[self.part_body].copy()
         self.weight = -m.opt.gravity * self.mass[:, None]
         self.payload: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] = []
+        self.shared: list[tuple[tuple[int, ...], np.ndarray, np.ndarray, np.ndarray]] = []
         self.gripper = [r.arm_link_5 for r in world.robots]
+        self.tcp = np.array([r.tcp_site for r in world.robots], dtype=int)
         self.held = np.zeros(len(world.parts), bool)
         self.d.qfrc_applied[:] = 0.0
         self.arm_dofs = np.array([r.dof_adr[3:CONFIG_DIM] for r in world.robots], dtype=int)
@@ -114,7 +119,13 @@ class _Runner(CorrectiveMoves):
         self.effort = np.abs(m.jnt_actfrcrange[m.dof_jntid[joints], 1])
         self.peak = np.zeros(self.effort.shape)
         self.peak_demand = np.zeros(self.effort.shape)
+        self.applied = np.zeros(self.effort.shape)
+        self.demand = np.zeros(self.effort.shape)
+        self.watch: CarryWatch | None = None
+        self.carries: list[CarryRecord] = []
+        self.gripped_early: list[Grip] = []
         self.jacp = np.zeros((3, m.nv))
+        self.jacr = np.zeros((3, m.nv))
         self.fasten_errors: list[tuple[str, str, float, float]] = []
         self.grasp_errors: list[tuple[int, str, float, float]] = []
         self.planned_grasp: dict[int, tuple[str, Pose]] = {}
@@ -154,11 +165,13 @@ class _Runner(CorrectiveMoves):
                     continue
                 for lead, joints in self.leads:
                     d.ctrl[ids[joints]] = path.sample(t + lead)[joints]
-            if self.payload:
+            if self.payload or self.shared:
                 self._compensate_payload()
             mujoco.mj_step(m, d)
             self.steps += 1
             self._efforts()
+            if self.watch is not None:
+                self.watch.sample()
             self._contacts()
             if self.steps % self.p.check_every == 0:
                 self._check_drops()
@@ -205,15 +218,18 @@ class _Runner(CorrectiveMoves):
             if d.eq_active[eq]
         ]
         index = {n: k for k, n in enumerate(self.names)}
-        payload = []
+        payload, shared = [], []
         for group in weld_groups(self.names, welds):
             robots = sorted({i for n in group for i in holders.get(n, ())})
             members = np.array(sorted(index[n] for n in group), dtype=int)
             mass = self.mass[members]
-            for i in robots:
-                share = self.weight[members].sum(axis=0) / len(robots)
-                payload.append((i, self.part_body[members], mass / mass.sum(), share))
+            weight = self.weight[members].sum(axis=0)
+            if len(robots) == 1:
+                payload.append((robots[0], self.part_body[members], mass / mass.sum(), weight))
+            elif robots:
+                shared.append((tuple(robots), self.part_body[members], mass / mass.sum(), weight))
         self.payload = payload
+        self.shared = shared
         d.ctrl[self.ff_ids.ravel()] = 0.0
         self.held = self._held_parts()
 
@@ -222,13 +238,23 @@ class _Runner(CorrectiveMoves):
         gripper at the group's centre of mass (a point Jacobian is affine in the point, so the
         sum over the members' centres equals the total weight at their centre of mass), on the
         holder's five arm joints only, clamped by the actuators' control range and, with the
-        servo and the links' gravity compensation, by the joints' efforts."""
+        servo and the links' gravity compensation, by the joints' efforts. A group held by
+        several robots is shared by the minimum-norm distribution (cell.load_shares, what the
+        grasp planners check): holder i feeds J^T (f_i, m_i) at its TCP forward."""
         d, m = self.d, self.m
         commands = np.zeros(self.ff_ids.shape)
         for i, bodies, fractions, share in self.payload:
             com = fractions @ d.xipos[bodies]
             mujoco.mj_jac(m, d, self.jacp, None, com, self.gripper[i])
             commands[i] += self.jacp[:, self.arm_dofs[i]].T @ share
+        for robots, bodies, fractions, weight in self.shared:
+            com = fractions @ d.xipos[bodies]
+            points = d.site_xpos[self.tcp[list(robots)]]
+            forces, moments = share_wrenches(points, com, float(np.linalg.norm(weight)))
+            for i, point, f, mo in zip(robots, points, forces, moments, strict=True):
+                mujoco.mj_jac(m, d, self.jacp, self.jacr, point, self.gripper[i])
+                dofs = self.arm_dofs[i]
+                commands[i] += self.jacp[:, dofs].T @ f + self.jacr[:, dofs].T @ mo
         d.ctrl[self.ff_ids.ravel()] = commands.ravel()
 
     def _efforts(self) -> None:
@@ -240,6 +266,7 @@ class _Runner(CorrectiveMoves):
         demand = np.abs(demand + d.qfrc_gravcomp[self.arm_dofs]) / self.effort
         np.maximum(self.peak, applied, out=self.peak)
         np.maximum(self.peak_demand, demand, out=self.peak_demand)
+        self.applied, self.demand = applied, demand
 
     def _contacts(self) -> None:
         d = self.d
@@ -313,19 +340,48 @@ class _Runner(CorrectiveMoves):
     def grasp(self, robot: int, part: str, gripper_T_part: Pose | None = None) -> None:
         """Close the fingers for `grip_s`, then weld the part where it is between them; the
         error against the planned grasp (`gripper_T_part`, if given) is recorded."""
-        self._robot(robot)
-        k = self._index(part)
-        self._fingers(robot, 0.0)
+        self.grasp_together([(robot, part, gripper_T_part)])
+
+    def grasp_together(self, grips) -> None:
+        """`grasp` for several (robot, part, planned grasp) at once: every gripper closes in
+        the same `grip_s`, then every weld turns on. Robots that take one assembly together
+        must: the first to weld alone would feed the whole weight forward through its own
+        arm while the others' fingers still close."""
+        for robot, part, _ in grips:
+            self._robot(robot)
+            self._index(part)
+            self._fingers(robot, 0.0)
         self.advance(self.p.grip_s)
-        self.picked[k] = True
-        self.ref_z[k] = self.d.qpos[self.part_qadr[k] + 2]
-        eq = activate_magnet(self.w, robot, part)
-        if gripper_T_part is not None:
-            self.planned_grasp[robot] = (part, gripper_T_part)
-            seated = Pose(self.m.eq_data[eq, 3:6], self.m.eq_data[eq, 6:10])
-            dp, da = seated.distance(gripper_T_part)
-            self.grasp_errors.append((robot, part, float(dp), math.degrees(float(da))))
+        for robot, part, gripper_T_part in grips:
+            k = self._index(part)
+            self.picked[k] = True
+            self.ref_z[k] = self.d.qpos[self.part_qadr[k] + 2]
+            eq = activate_magnet(self.w, robot, part)
+            if gripper_T_part is not None:
+                self.planned_grasp[robot] = (part, gripper_T_part)
+                seated = Pose(self.m.eq_data[eq, 3:6], self.m.eq_data[eq, 6:10])
+                dp, da = seated.distance(gripper_T_part)
+                self.grasp_errors.append((robot, part, float(dp), math.degrees(float(da))))
         self._update_payload()
+
+    def _grips_together(self, step: Grip) -> list[Grip]:
+        """The grip and the Grip steps right after it that take the same weld group (the
+        same part or parts welded to it) with other robots: the holders of one assembly,
+        which close together."""
+        welds = [
+            (self.names[a], self.names[b])
+            for (a, b), eq in zip(self.w.joint_pairs, self.w.joint_weld_ids, strict=True)
+            if self.d.eq_active[eq]
+        ]
+        group = next((g for g in weld_groups(self.names, welds) if step.part in g), {step.part})
+        grips = [step]
+        for later in self.steps_list[self.current + 1 :]:
+            if not isinstance(later, Grip) or later.part not in group:
+                break
+            if later.robot in {g.robot for g in grips}:
+                break
+            grips.append(later)
+        return grips
 
     def release(self, robot: int, part: str) -> None:
         self._robot(robot)
@@ -358,6 +414,16 @@ class _Runner(CorrectiveMoves):
         if failures:
             raise StepFailure("joints out of tolerance: " + "; ".join(failures))
 
+    def _kept(self, move: Move) -> Move:
+        """A carrying holder's move with the offset its last correction left kept throughout:
+        the holders of one assembly must move as one, so none blends its own correction out
+        while the others hold on to theirs."""
+        start = self.offset.get(move.robot)
+        if start is None or move.path.duration <= 0:
+            return move
+        path = shifted(move.path, start, start)
+        return move if path is None else replace(move, path=path)
+
     def _names(self, part: str) -> str:
         self._index(part)
         return part
@@ -374,14 +440,30 @@ class _Runner(CorrectiveMoves):
         elif isinstance(step, Parallel):
             for mv in step.moves:
                 self._robot(mv.robot)
+            carried = carried_group(self, step.robots)
+            holders = carried[0] if carried is not None else ()
             later = sorted(step.moves, key=lambda mv: "(pre-insert)" in mv.name)
-            corrected = {id(mv): self._corrected(mv, upcoming) for mv in later}
+            corrected = {
+                id(mv): self._kept(mv) if mv.robot in holders else self._corrected(mv, upcoming)
+                for mv in later
+            }
             moves = [corrected[id(mv)] for mv in step.moves]
             span = max(mv.path.duration + mv.settle_s for mv in moves)
-            self.advance(span, [(mv.robot, self._tracked(mv.robot, mv.path)) for mv in moves])
+            self.watch = CarryWatch.start(self, moves)
+            try:
+                self.advance(span, [(mv.robot, self._tracked(mv.robot, mv.path)) for mv in moves])
+            finally:
+                if self.watch is not None:
+                    self.carries.append(self.watch.record(self.current))
+                self.watch = None
             self._moved(moves)
         elif isinstance(step, Grip):
-            self.grasp(step.robot, step.part, step.gripper_T_part)
+            if step in self.gripped_early:
+                self.gripped_early.remove(step)
+            else:
+                grips = self._grips_together(step) if self.steps_list else [step]
+                self.gripped_early += grips[1:]
+                self.grasp_together([(g.robot, g.part, g.gripper_T_part) for g in grips])
         elif isinstance(step, Release):
             self.release(step.robot, step.part)
             self.advance(self.p.grip_s)
@@ -501,4 +583,5 @@ def execute_schedule(
         peak_effort=tuple(tuple(float(v) for v in row) for row in runner.peak),
         peak_demand=tuple(tuple(float(v) for v in row) for row in runner.peak_demand),
         corrections=tuple(runner.corrections),
+        carries=tuple(runner.carries),
     )
