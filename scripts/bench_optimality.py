@@ -73,8 +73,8 @@ def grasp_run(spec: RunSpec) -> dict[str, Any]:
     from assembly_cell.planners.grasp.anytime import anytime
     from assembly_cell.planners.grasp.domains import DomainCache, DomainParams, shuffled
     from assembly_cell.planners.grasp.exact import exact
-    from assembly_cell.planners.grasp.planning import build_problem
     from assembly_cell.planners.grasp.swaps import more_holders
+    from assembly_cell.planners.grasp.task_problem import build_problem
     from assembly_cell.scenarios.builtin import builtin_task
 
     task = builtin_task(spec.task)

@@ -16,7 +16,7 @@ from assembly_cell.cell.world import World
 from assembly_cell.planners.grasp.anytime import anytime
 from assembly_cell.planners.grasp.domains import DomainCache, shuffled
 from assembly_cell.planners.grasp.naive import naive
-from assembly_cell.planners.grasp.planning import build_problem
+from assembly_cell.planners.grasp.task_problem import build_problem
 from assembly_cell.scenarios.builtin import builtin_task
 
 

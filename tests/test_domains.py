@@ -27,7 +27,7 @@ from assembly_cell.planners.grasp.domains import (
     task_variables,
     value_torques,
 )
-from assembly_cell.planners.grasp.planning import build_problem
+from assembly_cell.planners.grasp.task_problem import build_problem
 from assembly_cell.scenarios.builtin import builtin_task
 from assembly_cell.scenarios.errors import InfeasibleError, InputError
 from assembly_cell.scenarios.grasps import GRIPPER_TORQUE_LIMIT, task_grasps

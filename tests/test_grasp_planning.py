@@ -36,12 +36,12 @@ from assembly_cell.planners.grasp.planning import (
     HandoffError,
     _regrasp_at,
     _Site,
-    build_problem,
     holdings,
     plan_handoff,
     plan_task,
     verify_plan,
 )
+from assembly_cell.planners.grasp.task_problem import build_problem
 from assembly_cell.planners.motion.clearance import Clearance
 from assembly_cell.scenarios.builtin import builtin_task
 from assembly_cell.scenarios.errors import InputError, PlanFileError
