@@ -19,9 +19,10 @@ from assembly_cell.planners.grasp.csp import (
 )
 from assembly_cell.planners.grasp.exact import ExactPlan, exact
 from assembly_cell.planners.grasp.exact_master import Master
-from assembly_cell.planners.grasp.planning import plan_task, verify_plan
+from assembly_cell.planners.grasp.planning import plan_task
 from assembly_cell.planners.grasp.realise import Realiser
 from assembly_cell.planners.grasp.synthetic import chain_sequence, random_problem
+from assembly_cell.planners.grasp.verification import verify_plan
 from assembly_cell.scenarios.builtin import builtin_task
 from assembly_cell.scripts.report import planning_report
 

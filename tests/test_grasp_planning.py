@@ -11,6 +11,7 @@ from assembly_cell.cell.collision import CollisionChecker
 from assembly_cell.cell.kinematics import HOME
 from assembly_cell.cell.world import World
 from assembly_cell.models import YOUBOT_XML
+from assembly_cell.planners.grasp import planning
 from assembly_cell.planners.grasp.anytime import anytime
 from assembly_cell.planners.grasp.config import PlanningConfig
 from assembly_cell.planners.grasp.csp import Label, Variable
@@ -39,9 +40,9 @@ from assembly_cell.planners.grasp.planning import (
     holdings,
     plan_handoff,
     plan_task,
-    verify_plan,
 )
 from assembly_cell.planners.grasp.task_problem import build_problem
+from assembly_cell.planners.grasp.verification import verify_plan
 from assembly_cell.planners.motion.clearance import Clearance
 from assembly_cell.scenarios.builtin import builtin_task
 from assembly_cell.scenarios.errors import InputError, PlanFileError
@@ -467,3 +468,48 @@ def test_verification_rejects_a_giver_and_taker_closer_than_the_gap(stairs2, reg
     problems = with_step(at(0.0, 0.0), at(0.0, 0.2))
     assert any("giver and taker collide" in p for p in problems)
     assert not any("hand-off gap" in p for p in problems)
+
+
+def test_a_regrasp_algorithm_2_cannot_plan_drops_its_grasp_and_plans_again(
+    stairs2, cache, monkeypatch
+):
+    """The first regrasp's chain and swap are made to fail once: the grasp its taker was to
+    take leaves that variable's domain, the grasps are planned again, and the new plan holds
+    another grasp there and verifies. Failing every time ends in HandoffError after
+    HANDOFF_REPLANS replans."""
+    task, checker = stairs2
+    failed = []
+    real_handoff, real_swap = planning.plan_handoff, planning.plan_swap
+
+    def handoff_once(task_, checker_, csp, assignment, lid, *args, **kwargs):
+        if not failed:
+            k = csp.index[csp.links[lid].target]
+            failed.append((csp.links[lid].target, csp.domains[k][assignment[k]]))
+            raise HandoffError("made to fail")
+        return real_handoff(task_, checker_, csp, assignment, lid, *args, **kwargs)
+
+    def swap_after(*args, **kwargs):
+        if len(failed) == 1:
+            failed.append(None)
+            raise HandoffError("made to fail too")
+        return real_swap(*args, **kwargs)
+
+    monkeypatch.setattr(planning, "plan_handoff", handoff_once)
+    monkeypatch.setattr(planning, "plan_swap", swap_after)
+    config = PlanningConfig(planner="anytime", seed=3, patience_s=0.0)
+    result = plan_task(task, checker, config, cache=cache)
+    target, label = failed[0]
+    assert result.plan.values[target].label != label
+    assert verify_plan(result.plan, task, checker) == []
+
+    calls = []
+
+    def never(*args, **kwargs):
+        calls.append(1)
+        raise HandoffError("never")
+
+    monkeypatch.setattr(planning, "plan_handoff", never)
+    monkeypatch.setattr(planning, "plan_swap", never)
+    with pytest.raises(HandoffError, match="never; never"):
+        plan_task(task, checker, config, cache=cache)
+    assert len(calls) == 2 * (planning.HANDOFF_REPLANS + 1)

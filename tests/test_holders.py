@@ -26,11 +26,12 @@ from assembly_cell.planners.grasp.holders import (
     wrist_shares,
 )
 from assembly_cell.planners.grasp.plan_file import Holding, load_plan, save_plan
-from assembly_cell.planners.grasp.planning import plan_task, verify_plan
+from assembly_cell.planners.grasp.planning import plan_task
 from assembly_cell.planners.grasp.regrasp import plan_holder_swap
 from assembly_cell.planners.grasp.swaps import _latter_takers
 from assembly_cell.planners.grasp.synthetic import chain_sequence
 from assembly_cell.planners.grasp.task_problem import build_problem
+from assembly_cell.planners.grasp.verification import verify_plan
 from assembly_cell.planners.scheduling.allocation import allocate
 from assembly_cell.scenarios.builtin import builtin_task
 from assembly_cell.scenarios.errors import InfeasibleError

@@ -29,7 +29,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from assembly_cell.cell.kinematics import world_T_tcp
 from assembly_cell.planners.grasp.anytime import anytime
 from assembly_cell.planners.grasp.config import DEFAULT_PLANNING, PlanningConfig
 from assembly_cell.planners.grasp.csp import (
@@ -49,8 +48,8 @@ from assembly_cell.planners.grasp.domains import (
     shuffled,
 )
 from assembly_cell.planners.grasp.exact import exact
+from assembly_cell.planners.grasp.exclusion import ExcludedValue, ExcludingDomainCache
 from assembly_cell.planners.grasp.handoff_gap import HandoffGap
-from assembly_cell.planners.grasp.holders import holders_can_hold
 from assembly_cell.planners.grasp.naive import naive
 from assembly_cell.planners.grasp.plan_file import (
     HandoffStep,
@@ -71,12 +70,10 @@ from assembly_cell.planners.grasp.swaps import (
     holder_numbers,
     more_holders,
     plan_swap,
-    swap_problems,
 )
 from assembly_cell.planners.grasp.task_problem import build_problem
 from assembly_cell.scenarios.errors import InfeasibleError
 from assembly_cell.scenarios.geometry import assembly_mass_com
-from assembly_cell.scenarios.grasps import task_grasps
 from assembly_cell.scenarios.poses import Pose
 from assembly_cell.scenarios.progress import Phase
 from assembly_cell.scenarios.task import Task
@@ -103,6 +100,19 @@ class PlanningResult:
     the search alone)."""
 
 
+HANDOFF_REPLANS = 3
+"""Most grasp replans (count) after a regrasp that Algorithm 2 cannot plan: each drops the
+grasp that the regrasp's new holders were to take from their domains."""
+
+
+class _NoHandoff(Exception):
+    """Algorithm 2 failed (`error`); `exclude`: the values whose grasp it could not reach."""
+
+    def __init__(self, error: HandoffError, exclude: frozenset[ExcludedValue]):
+        super().__init__(str(error))
+        self.error, self.exclude = error, exclude
+
+
 def plan_task(
     task: Task,
     checker,
@@ -114,12 +124,55 @@ def plan_task(
 ) -> PlanningResult:
     """Plan grasps for every operation, then a hand-off chain for every remaining regrasp, as
     `config` says (`handoff_gap`: giver and taker room, default HandoffGap.for_checker; pass one
-    built once per task to reuse its distances across calls)."""
-    params = config.domains
-    seed = config.seed
-    cache = cache or DomainCache()
+    built once per task to reuse its distances across calls). Where Algorithm 2 finds no chain
+    or holder swap for a regrasp, the grasp its new holders were to take is dropped from their
+    domains and the grasps are planned again, up to `HANDOFF_REPLANS` times (the paper's
+    Algorithm 2 would stop there); then HandoffError."""
+    base = cache or DomainCache()
+    if isinstance(base, ExcludingDomainCache):
+        excluding = base
+    else:
+        excluding = ExcludingDomainCache(directory=base.directory)
     if handoff_gap is None:
         handoff_gap = HandoffGap.for_checker(task, checker)
+    for attempt in range(HANDOFF_REPLANS + 1):
+        try:
+            return _plan_once(task, checker, config, excluding, progress, handoff_gap)
+        except _NoHandoff as failed:
+            if attempt == HANDOFF_REPLANS or failed.exclude <= excluding.excluded:
+                raise failed.error from None
+            LOG.warning("%s: dropping that grasp, planning grasps again", failed.error)
+            excluding.excluded |= failed.exclude
+    raise AssertionError("unreachable")
+
+
+def _unreached(csp: GraspCSP, domains, assignment, links) -> frozenset[ExcludedValue]:
+    """Every value of the regrasped links' targets that has the grasp they were to take."""
+    out = set()
+    for lid in links:
+        v = csp.links[lid].target
+        k = csp.index[v]
+        label = csp.domains[k][assignment[k]]
+        d = domains[v]
+        out.update(
+            ExcludedValue.of_variable(v, q)
+            for q, lab in zip(d.configs, d.labels, strict=True)
+            if lab == label
+        )
+    return frozenset(out)
+
+
+def _plan_once(
+    task: Task,
+    checker,
+    config: PlanningConfig,
+    cache: DomainCache,
+    progress: Callable[[int, float], None] | None,
+    handoff_gap: HandoffGap,
+) -> PlanningResult:
+    """plan_task without its replans: _NoHandoff where Algorithm 2 fails."""
+    params = config.domains
+    seed = config.seed
     t0 = time.perf_counter()
     domains = shuffled(cache.domains(task, checker, params), seed)
     domains_s = time.perf_counter() - t0
@@ -168,18 +221,22 @@ def plan_task(
                 if other.target.op == latter and other.target.assembly == assembly
             ]
             started = time.perf_counter()
-            swap, swap_steps, frame = plan_swap(
-                task,
-                checker,
-                csp,
-                grasp_plan,
-                values,
-                group,
-                params=params,
-                cache=cache,
-                seed=seed,
-                max_spares=config.max_handoff_steps,
-            )
+            try:
+                swap, swap_steps, frame = plan_swap(
+                    task,
+                    checker,
+                    csp,
+                    grasp_plan,
+                    values,
+                    group,
+                    params=params,
+                    cache=cache,
+                    seed=seed,
+                    max_spares=config.max_handoff_steps,
+                )
+            except HandoffError as exc:
+                regrasped = [g for g in group if g not in grasp_plan.transfers]
+                raise _NoHandoff(exc, _unreached(csp, domains, assignment, regrasped)) from None
             regrasp_wall.append(time.perf_counter() - started)
             regrasps.append(swap)
             checks += swap.collision_checks
@@ -218,7 +275,8 @@ def plan_task(
                         max_spares=config.max_handoff_steps,
                     )
                 except HandoffError as swap_error:
-                    raise HandoffError(f"{chain_error}; {swap_error}") from None
+                    error = HandoffError(f"{chain_error}; {swap_error}")
+                    raise _NoHandoff(error, _unreached(csp, domains, assignment, [lid])) from None
                 steps = swap_steps[lid]
                 swapped[lid] = (steps, frame)
             regrasp_wall.append(time.perf_counter() - started)
@@ -456,95 +514,6 @@ def _regrasp_at(
         for h in rp.handoffs
     )
     return rp, steps
-
-
-def verify_plan(
-    plan: Plan,
-    task: Task,
-    checker,
-    tolerance_m: float = 1e-3,
-    tolerance_rad: float = 1e-3,
-    handoff_gap: HandoffGap | None = None,
-) -> list[str]:
-    """Fresh checks of a plan: every configuration reaches its grasp and no two robots of an
-    operation or a hand-off collide, nor the first taker of a hand-off at an operation's site
-    and that operation's robots, nor two takers at one operation's site; the holders of an
-    input with several can hold it together (`holders_can_hold`); a hand-off's giver and
-    taker (both hand-off values: not an operation's robot giving where it stands) keep the
-    hand-off gap. Returns the problems found ([] for a valid plan)."""
-    if handoff_gap is None:
-        handoff_gap = HandoffGap.for_checker(task, checker)
-    problems = []
-
-    def check_reach(what: str, world_T_part, h: Holding) -> None:
-        grasp = task_grasps(task, h.label.part)[h.label.grasp]
-        want = world_T_part(h.label.part) @ grasp.part_T_tcp
-        dp, da = world_T_tcp(h.config).distance(want)
-        if dp > tolerance_m or da > tolerance_rad:
-            problems.append(f"{what}: TCP is {dp * 1000:.1f} mm from grasp {h.label}")
-
-    for v, h in plan.values.items():
-        op = task.sequence[v.op]
-        check_reach(str(v), lambda p, op=op: task.world_T_part(op, p), h)
-    for link in plan.links:
-        for s, step in enumerate(link.handoffs):
-            frame = link.world_T_handoff
-            if frame is None:
-                problems.append(f"hand-offs of {link.assembly!r} have no hand-off pose")
-                break
-            for role, h in (("giver", step.giver), ("taker", step.taker)):
-                check_reach(
-                    f"hand-off {s} {role} of {link.assembly!r}",
-                    lambda p, frame=frame: frame @ task.goal[p],
-                    h,
-                )
-    by_op: dict[int, list[tuple[Variable, Holding]]] = {}
-    for v, h in plan.values.items():
-        by_op.setdefault(v.op, []).append((v, h))
-    limit = plan.torque_limit_n_m or DEFAULT_PARAMS.torque_limit
-    for (k, a), n in plan.holder_counts().items():
-        if n < 2:
-            continue
-        hs = [plan.values[Variable(k, a, h)] for h in range(n)]
-        pose = task.sequence[k].world_T_goal
-        labels = [h.label for h in hs]
-        if not holders_can_hold(task, a, labels, pose, [h.config for h in hs], limit):
-            problems.append(
-                f"the {n} holders of {a!r} at {task.sequence[k].name!r} ({labels}) cannot hold "
-                f"it together within {limit:g} N m"
-            )
-    swaps: dict[int, list[HandoffStep]] = {}
-    for link in plan.links:
-        if link.handoffs and link.swap:
-            swaps.setdefault(link.former, []).extend(link.handoffs)
-    for former, steps in swaps.items():
-        problems += swap_problems(task, checker, by_op.get(former, []), former, steps, limit)
-    for members in by_op.values():
-        for x, (va, ha) in enumerate(members):
-            for vb, hb in members[x + 1 :]:
-                if checker.robots_collide(ha.config, hb.config):
-                    problems.append(f"robots at {va} and {vb} collide")
-    for link in plan.links:
-        at_site = link.world_T_handoff == task.sequence[link.former].world_T_goal
-        for s, step in enumerate(() if link.former in swaps else link.handoffs):
-            giver, taker = step.giver.config, step.taker.config
-            if checker.robots_collide(giver, taker):
-                problems.append(f"hand-off {s} of {link.assembly!r}: giver and taker collide")
-            elif not (at_site and s == 0) and handoff_gap.too_close(giver, taker):
-                problems.append(
-                    f"hand-off {s} of {link.assembly!r}: giver and taker "
-                    f"{handoff_gap.distance(giver, taker) * 1000:.1f} mm apart, closer than "
-                    f"the hand-off gap of {handoff_gap.gap * 1000:g} mm"
-                )
-        if link.handoffs and at_site and link.former not in swaps:
-            taker = link.handoffs[0].taker
-            for va, ha in by_op.get(link.former, []):
-                if checker.robots_collide(ha.config, taker.config):
-                    problems.append(
-                        f"hand-off 0 of {link.assembly!r} at the operation site: the taker "
-                        f"collides with the robot at {va}"
-                    )
-    return problems
 
 
 def domain_size_report(domain_sizes: Mapping[Variable, int], task: Task) -> dict[str, int]:

@@ -3,7 +3,7 @@ holder swaps of Algorithm 2 for them (planned, and replayed for verification).
 
 `planning.plan_task` calls `more_holders` when an operation has no collision-free assignment and
 `plan_swap` for a regrasp into an input with several holders (and when a one-holder chain of
-hand-offs fails); `planning.verify_plan` replays every swap with `swap_problems`.
+hand-offs fails); `verification.verify_plan` replays every swap with `swap_problems`.
 """
 
 from __future__ import annotations
