@@ -17,6 +17,7 @@ from assembly_cell.cell.kinematics import TCP_OFFSET, world_T_tcp
 from assembly_cell.cell.steps import Fasten, Give, Grip, Release
 from assembly_cell.cell.world import joined_pairs
 from assembly_cell.planners.scheduling.allocation import Assemble, Pass, Pick
+from assembly_cell.planners.scheduling.carrying import carry_together
 from assembly_cell.planners.scheduling.cascade import MoveCascade, toward
 from assembly_cell.planners.scheduling.errors import (
     MotionPlanningError,
@@ -220,11 +221,27 @@ class EventSequence:
         """Every member of `order` brings its input to the operation, in that order."""
         placed: list[np.ndarray] = []
         shared = {m.variable.assembly for m in order if m.variable.holder > 0}
+        carried = set()
         for m in order:
             name = f"{op.name}: robot {m.robot} brings {m.variable.assembly}"
             exclude = exclude_key_variable(m.variable, m.holding.config)
             parts = self.task.assembly_parts(m.variable.assembly)
             if m.variable.assembly in shared:
+                if m.variable.assembly not in carried:
+                    holders = [o for o in order if o.variable.assembly == m.variable.assembly]
+                    robots = ", ".join(str(o.robot) for o in holders)
+                    carry_together(
+                        self.task,
+                        self.cascade.checker,
+                        state,
+                        op,
+                        m.variable.assembly,
+                        [o.robot for o in holders],
+                        [o.holding.config for o in holders],
+                        f"{op.name}: robots {robots} carry {m.variable.assembly}",
+                        self.p.settle_s,
+                    )
+                    carried.add(m.variable.assembly)
                 self._holds_on(state, m, name)
                 placed.extend(self.task.world_T_part(op, p).pos for p in parts)
                 continue
@@ -274,16 +291,16 @@ class EventSequence:
     @staticmethod
     def _holds_on(state: CellState, m, name: str) -> None:
         """A holder of an input that several robots hold stays where it is: its grasp is the
-        one it held at the former operation, and the assembly is already at this operation's
-        pose (the grids build where they stand). A holder whose gripper is elsewhere would
-        have to carry the assembly together with the others, which is not scheduled yet."""
+        one it held at the former operation, and the assembly is at this operation's pose
+        (where it was built, or carried there by its holders, `carry_together`). A gripper
+        elsewhere is refused: the carry did not bring it to the grasp the operation needs."""
         now, goal = world_T_tcp(state.q[m.robot]), world_T_tcp(m.holding.config)
         dp, da = now.distance(goal)
         if dp > HOLD_ON_M or da > HOLD_ON_RAD:
             raise MotionPlanningError(
                 f"robot {m.robot} holds {m.variable.assembly!r} with others, {dp * 1000:.1f} mm "
-                f"from where the operation needs its gripper; carrying an assembly together "
-                "between operations is not scheduled yet",
+                "from where the operation needs its gripper: its grasp there differs from the "
+                "one it holds",
                 name,
                 None,
             )
