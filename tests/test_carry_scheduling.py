@@ -19,7 +19,7 @@ from assembly_cell.cell.world import World
 from assembly_cell.planners.grasp.csp import Label, Variable
 from assembly_cell.planners.grasp.plan_file import Holding
 from assembly_cell.planners.scheduling.allocation import Assemble, Member
-from assembly_cell.planners.scheduling.errors import MotionPlanningError
+from assembly_cell.planners.scheduling.errors import MotionPlanningError, exclude_key_variable
 from assembly_cell.planners.scheduling.scheduler import Scheduler
 from assembly_cell.scenarios.poses import Pose
 from assembly_cell.scenarios.task import Operation, Task
@@ -115,8 +115,8 @@ def test_no_carry_when_the_bar_already_is_at_the_operation_pose(task, scheduler)
 
 
 def test_a_carry_that_would_drop_the_bar_through_the_floor_is_refused(task, scheduler):
-    """The holders hold the bar at its resting pose on the floor; the `away` operation wants
-    it 0.1 m below the floor: no path, a message naming the carry."""
+    """The holders hold the bar lifted; the `away` operation wants it 0.3 m below AWAY, its
+    centre 0.15 m under the floor: no path (straight or raised), a message naming the carry."""
     state, up, there = held_up(scheduler)
     low = Pose(AWAY.pos - [0.0, 0.0, 0.3], AWAY.quat)
     ops = (
@@ -125,5 +125,9 @@ def test_a_carry_that_would_drop_the_bar_through_the_floor_is_refused(task, sche
     )
     sunk = Task("bar-sunk", 3, (BAR,), {"bar": Pose()}, ops, task.handoff, task.cell_size)
     sched = Scheduler(sunk, scheduler.checker)
-    with pytest.raises(MotionPlanningError, match="no carry of 'bar_up' by robots"):
-        sched.events.run(state, away_event(sunk, there))
+    event = away_event(sunk, there)
+    with pytest.raises(MotionPlanningError, match="no carry of 'bar_up' by robots") as info:
+        sched.events.run(state, event)
+    assert "sink into the floor" in str(info.value)
+    # the grasp the carry was to end at is dropped before the grasps are planned again
+    assert info.value.exclude == exclude_key_variable(event.members[0].variable, there[0])

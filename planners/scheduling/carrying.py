@@ -54,13 +54,15 @@ def carry_together(
     goals: list[np.ndarray],
     name: str,
     settle_s: float,
+    exclude=None,
     limits: CarryLimits | None = None,
 ) -> bool:
     """Carry `assembly`, held by `robots`, to its pose at `op` (their grasps' configurations
     there `goals`). False when it already is there (nothing planned); True with the carry
     appended to `state` as one `Parallel` step named `name`; `MotionPlanningError` when no
-    path is found or the carry would not end at the operation's grasps. Every holder's move
-    holds its end for `settle_s` (s)."""
+    path is found or the carry would not end at the operation's grasps (with `exclude`, the
+    domain value to drop before the grasps are planned again). Every holder's move holds its
+    end for `settle_s` (s)."""
     clock = time.perf_counter()
     parts = task.assembly_parts(assembly)
     ref = parts[0]
@@ -92,7 +94,7 @@ def carry_together(
             f"no carry of {assembly!r} by robots {robots} to {op.name!r}'s pose: "
             + "; ".join(reasons),
             name,
-            None,
+            exclude,
         )
     ends = carry.sample_configs[:, -1]
     for robot, end, goal in zip(robots, ends, goals, strict=True):
@@ -102,7 +104,7 @@ def carry_together(
                 f"the carry of {assembly!r} leaves robot {robot}'s gripper {gp * 1000:.3f} mm "
                 f"from {op.name!r}'s grasp",
                 name,
-                None,
+                exclude,
             )
     moves = tuple(
         Move(r, p, f"{name}: robot {r}", settle_s)

@@ -240,6 +240,7 @@ class EventSequence:
                         [o.holding.config for o in holders],
                         f"{op.name}: robots {robots} carry {m.variable.assembly}",
                         self.p.settle_s,
+                        exclude,
                     )
                     carried.add(m.variable.assembly)
                 self._holds_on(state, m, name)
