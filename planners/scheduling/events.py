@@ -341,21 +341,24 @@ class EventSequence:
         self.leave(state, released, prefix, exclude_of)
 
     def handoff(self, state: CellState, e: Pass) -> None:
-        """Giver to the hand-off pose, taker approaches and grasps, the giver lets go; both
-        leave (and a team still holding the output lets go first)."""
+        """Giver to the hand-off pose (no move when it already is there, as at a hand-off
+        where the output was built: planned, that zero-length move found no path in stairs-16's
+        hand-off of stairs8, the team still holding it), taker approaches and grasps, the
+        giver lets go; both leave (and a team still holding the output lets go first)."""
         name = f"hand-off {e.step} of {e.assembly}"
         giver_exclude = exclude_key_handoff(e.assembly, e.giver_holding.config)
         taker_exclude = exclude_key_handoff(e.assembly, e.taker_holding.config)
         if e.swap:
             self._swap(state, e, name, giver_exclude, taker_exclude)
             return
-        self.parking.plan_move(
-            state,
-            e.giver,
-            e.giver_holding.config,
-            f"{name}: giver robot {e.giver} to the hand-off pose",
-            exclude=giver_exclude,
-        )
+        if not np.allclose(state.q[e.giver], e.giver_holding.config, rtol=0.0, atol=1e-9):
+            self.parking.plan_move(
+                state,
+                e.giver,
+                e.giver_holding.config,
+                f"{name}: giver robot {e.giver} to the hand-off pose",
+                exclude=giver_exclude,
+            )
         part = e.taker_holding.label.part
         self.approach(
             state,
