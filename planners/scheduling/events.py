@@ -341,17 +341,20 @@ class EventSequence:
         self.leave(state, released, prefix, exclude_of)
 
     def handoff(self, state: CellState, e: Pass) -> None:
-        """Giver to the hand-off pose (no move when it already is there, as at a hand-off
-        where the output was built: planned, that zero-length move found no path in stairs-16's
-        hand-off of stairs8, the team still holding it), taker approaches and grasps, the
-        giver lets go; both leave (and a team still holding the output lets go first)."""
+        """Giver to the hand-off pose (no move when its gripper already is there, as at a
+        hand-off where the output was built: the structure is where the hand-off holds it,
+        and a move to the planned configuration, the same TCP at another base, would have to
+        carry it while the team still holds it; stairs-16's stairs8 found no path for it),
+        taker approaches and grasps, the giver lets go; both leave (and a team still holding
+        the output lets go first)."""
         name = f"hand-off {e.step} of {e.assembly}"
         giver_exclude = exclude_key_handoff(e.assembly, e.giver_holding.config)
         taker_exclude = exclude_key_handoff(e.assembly, e.taker_holding.config)
         if e.swap:
             self._swap(state, e, name, giver_exclude, taker_exclude)
             return
-        if not np.allclose(state.q[e.giver], e.giver_holding.config, rtol=0.0, atol=1e-9):
+        dp, da = world_T_tcp(state.q[e.giver]).distance(world_T_tcp(e.giver_holding.config))
+        if dp > HOLD_ON_M or da > HOLD_ON_RAD:
             self.parking.plan_move(
                 state,
                 e.giver,
