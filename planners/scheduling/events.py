@@ -286,8 +286,22 @@ class EventSequence:
                     state, m.robot, goal, f"{name} (lower)", exclude=exclude, fine=True
                 )
             else:
-                self.parking.plan_move(state, m.robot, goal, name, exclude=exclude)
+                try:
+                    self.parking.plan_move(state, m.robot, goal, name, exclude=exclude)
+                except MotionPlanningError:
+                    if not (m.robot in state.held and self._in_place(state, m.robot, goal)):
+                        raise
             placed.extend(self.task.world_T_part(op, p).pos for p in parts)
+
+    @staticmethod
+    def _in_place(state: CellState, robot: int, goal) -> bool:
+        """Whether the robot's gripper already is where `goal` (8-vector) puts it: what it
+        holds is at its place (a structure taken over where it was built, the next operation
+        at the same pose). A giver or the first input's robot there stays when its move to the
+        planned configuration (the same TCP at another base, carrying the structure away and
+        back) finds no path."""
+        dp, da = world_T_tcp(state.q[robot]).distance(world_T_tcp(goal))
+        return dp <= HOLD_ON_M and da <= HOLD_ON_RAD
 
     @staticmethod
     def _holds_on(state: CellState, m, name: str) -> None:
@@ -341,20 +355,17 @@ class EventSequence:
         self.leave(state, released, prefix, exclude_of)
 
     def handoff(self, state: CellState, e: Pass) -> None:
-        """Giver to the hand-off pose (no move when its gripper already is there, as at a
-        hand-off where the output was built: the structure is where the hand-off holds it,
-        and a move to the planned configuration, the same TCP at another base, would have to
-        carry it while the team still holds it; stairs-16's stairs8 found no path for it),
-        taker approaches and grasps, the giver lets go; both leave (and a team still holding
-        the output lets go first)."""
+        """Giver to the hand-off pose (it stays when that move finds no path but its gripper
+        already is there, as at a hand-off where the output was built, the team still holding
+        it: stairs-16's stairs8), taker approaches and grasps, the giver lets go; both leave
+        (and a team still holding the output lets go first)."""
         name = f"hand-off {e.step} of {e.assembly}"
         giver_exclude = exclude_key_handoff(e.assembly, e.giver_holding.config)
         taker_exclude = exclude_key_handoff(e.assembly, e.taker_holding.config)
         if e.swap:
             self._swap(state, e, name, giver_exclude, taker_exclude)
             return
-        dp, da = world_T_tcp(state.q[e.giver]).distance(world_T_tcp(e.giver_holding.config))
-        if dp > HOLD_ON_M or da > HOLD_ON_RAD:
+        try:
             self.parking.plan_move(
                 state,
                 e.giver,
@@ -362,6 +373,9 @@ class EventSequence:
                 f"{name}: giver robot {e.giver} to the hand-off pose",
                 exclude=giver_exclude,
             )
+        except MotionPlanningError:
+            if not self._in_place(state, e.giver, e.giver_holding.config):
+                raise
         part = e.taker_holding.label.part
         self.approach(
             state,
