@@ -357,8 +357,9 @@ class EventSequence:
     def handoff(self, state: CellState, e: Pass) -> None:
         """Giver to the hand-off pose (it stays when that move finds no path but its gripper
         already is there, as at a hand-off where the output was built, the team still holding
-        it: stairs-16's stairs8), taker approaches and grasps, the giver lets go; both leave
-        (and a team still holding the output lets go first)."""
+        it: stairs-16's stairs8), taker approaches and grasps, the giver lets go and leaves;
+        the taker waits aside unless the next operation needs the assembly where it is (and a
+        team still holding the output lets go first)."""
         name = f"hand-off {e.step} of {e.assembly}"
         giver_exclude = exclude_key_handoff(e.assembly, e.giver_holding.config)
         taker_exclude = exclude_key_handoff(e.assembly, e.taker_holding.config)
@@ -401,9 +402,23 @@ class EventSequence:
             self._team_leaves(state, team.prefix, team.robots, team.exclude_of)
         giver = f"{name}: giver robot {e.giver}"
         self.retreat_and_park(state, e.giver, given, giver, giver_exclude)
-        self.parking.park(
-            state, e.taker, f"{name}: taker robot {e.taker} waits aside", taker_exclude
-        )
+        if not self._needed_here(state, e.assembly):
+            self.parking.park(
+                state, e.taker, f"{name}: taker robot {e.taker} waits aside", taker_exclude
+            )
+
+    def _needed_here(self, state: CellState, assembly: str) -> bool:
+        """Whether the operation that uses `assembly` next needs it where it is now (a
+        hand-off where it was built, the next operation at the same pose): its taker then
+        keeps holding it there instead of carrying it aside and back (stairs-16's stairs11
+        found no way back)."""
+        ref = self.task.assembly_parts(assembly)[0]
+        here = state.part_poses()[ref]
+        for op in self.task.sequence:
+            if assembly in op.inputs and not op.initial:
+                dp, da = here.distance(self.task.world_T_part(op, ref))
+                return dp <= HOLD_ON_M and da <= HOLD_ON_RAD
+        return False
 
     def _swap(self, state: CellState, e: Pass, name: str, giver_exclude, taker_exclude) -> None:
         """A holder swap step where the assembly is (Algorithm 2 for k holders): the taker
