@@ -131,3 +131,16 @@ def test_a_carry_that_would_drop_the_bar_through_the_floor_is_refused(task, sche
     assert "sink into the floor" in str(info.value)
     # the grasp the carry was to end at is dropped before the grasps are planned again
     assert info.value.exclude == exclude_key_variable(event.members[0].variable, there[0])
+
+
+def test_a_taker_keeps_the_structure_where_the_next_operation_needs_it(task, scheduler):
+    """After a hand-off of `bar_up` at LIFTED the taker waits aside when `away` needs the bar
+    at AWAY, and keeps holding it in place when the next operation is at LIFTED too."""
+    state, _, _ = held_up(scheduler)
+    assert not scheduler.events._needed_here(state, "bar_up")
+    ops = (
+        Operation("lift", ("bar",), "bar_up", LIFTED),
+        Operation("again", ("bar_up",), "bar_again", LIFTED),
+    )
+    same = Task("bar-same", 3, (BAR,), {"bar": Pose()}, ops, task.handoff, task.cell_size)
+    assert Scheduler(same, scheduler.checker).events._needed_here(state, "bar_up")
