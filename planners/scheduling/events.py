@@ -17,6 +17,7 @@ from assembly_cell.cell.kinematics import TCP_OFFSET, world_T_tcp
 from assembly_cell.cell.steps import Fasten, Give, Grip, Release
 from assembly_cell.cell.world import joined_pairs
 from assembly_cell.planners.scheduling.allocation import Assemble, Pass, Pick
+from assembly_cell.planners.scheduling.carrying import carry_together
 from assembly_cell.planners.scheduling.cascade import MoveCascade, toward
 from assembly_cell.planners.scheduling.errors import (
     MotionPlanningError,
@@ -220,11 +221,28 @@ class EventSequence:
         """Every member of `order` brings its input to the operation, in that order."""
         placed: list[np.ndarray] = []
         shared = {m.variable.assembly for m in order if m.variable.holder > 0}
+        carried = set()
         for m in order:
             name = f"{op.name}: robot {m.robot} brings {m.variable.assembly}"
             exclude = exclude_key_variable(m.variable, m.holding.config)
             parts = self.task.assembly_parts(m.variable.assembly)
             if m.variable.assembly in shared:
+                if m.variable.assembly not in carried:
+                    holders = [o for o in order if o.variable.assembly == m.variable.assembly]
+                    robots = ", ".join(str(o.robot) for o in holders)
+                    carry_together(
+                        self.task,
+                        self.cascade.checker,
+                        state,
+                        op,
+                        m.variable.assembly,
+                        [o.robot for o in holders],
+                        [o.holding.config for o in holders],
+                        f"{op.name}: robots {robots} carry {m.variable.assembly}",
+                        self.p.settle_s,
+                        exclude,
+                    )
+                    carried.add(m.variable.assembly)
                 self._holds_on(state, m, name)
                 placed.extend(self.task.world_T_part(op, p).pos for p in parts)
                 continue
@@ -268,22 +286,36 @@ class EventSequence:
                     state, m.robot, goal, f"{name} (lower)", exclude=exclude, fine=True
                 )
             else:
-                self.parking.plan_move(state, m.robot, goal, name, exclude=exclude)
+                try:
+                    self.parking.plan_move(state, m.robot, goal, name, exclude=exclude)
+                except MotionPlanningError:
+                    if not (m.robot in state.held and self._in_place(state, m.robot, goal)):
+                        raise
             placed.extend(self.task.world_T_part(op, p).pos for p in parts)
+
+    @staticmethod
+    def _in_place(state: CellState, robot: int, goal) -> bool:
+        """Whether the robot's gripper already is where `goal` (8-vector) puts it: what it
+        holds is at its place (a structure taken over where it was built, the next operation
+        at the same pose). A giver or the first input's robot there stays when its move to the
+        planned configuration (the same TCP at another base, carrying the structure away and
+        back) finds no path."""
+        dp, da = world_T_tcp(state.q[robot]).distance(world_T_tcp(goal))
+        return dp <= HOLD_ON_M and da <= HOLD_ON_RAD
 
     @staticmethod
     def _holds_on(state: CellState, m, name: str) -> None:
         """A holder of an input that several robots hold stays where it is: its grasp is the
-        one it held at the former operation, and the assembly is already at this operation's
-        pose (the grids build where they stand). A holder whose gripper is elsewhere would
-        have to carry the assembly together with the others, which is not scheduled yet."""
+        one it held at the former operation, and the assembly is at this operation's pose
+        (where it was built, or carried there by its holders, `carry_together`). A gripper
+        elsewhere is refused: the carry did not bring it to the grasp the operation needs."""
         now, goal = world_T_tcp(state.q[m.robot]), world_T_tcp(m.holding.config)
         dp, da = now.distance(goal)
         if dp > HOLD_ON_M or da > HOLD_ON_RAD:
             raise MotionPlanningError(
                 f"robot {m.robot} holds {m.variable.assembly!r} with others, {dp * 1000:.1f} mm "
-                f"from where the operation needs its gripper; carrying an assembly together "
-                "between operations is not scheduled yet",
+                "from where the operation needs its gripper: its grasp there differs from the "
+                "one it holds",
                 name,
                 None,
             )
@@ -323,21 +355,28 @@ class EventSequence:
         self.leave(state, released, prefix, exclude_of)
 
     def handoff(self, state: CellState, e: Pass) -> None:
-        """Giver to the hand-off pose, taker approaches and grasps, the giver lets go; both
-        leave (and a team still holding the output lets go first)."""
+        """Giver to the hand-off pose (it stays when that move finds no path but its gripper
+        already is there, as at a hand-off where the output was built, the team still holding
+        it: stairs-16's stairs8), taker approaches and grasps, the giver lets go and leaves;
+        the taker waits aside unless the next operation needs the assembly where it is (and a
+        team still holding the output lets go first)."""
         name = f"hand-off {e.step} of {e.assembly}"
         giver_exclude = exclude_key_handoff(e.assembly, e.giver_holding.config)
         taker_exclude = exclude_key_handoff(e.assembly, e.taker_holding.config)
         if e.swap:
             self._swap(state, e, name, giver_exclude, taker_exclude)
             return
-        self.parking.plan_move(
-            state,
-            e.giver,
-            e.giver_holding.config,
-            f"{name}: giver robot {e.giver} to the hand-off pose",
-            exclude=giver_exclude,
-        )
+        try:
+            self.parking.plan_move(
+                state,
+                e.giver,
+                e.giver_holding.config,
+                f"{name}: giver robot {e.giver} to the hand-off pose",
+                exclude=giver_exclude,
+            )
+        except MotionPlanningError:
+            if not self._in_place(state, e.giver, e.giver_holding.config):
+                raise
         part = e.taker_holding.label.part
         self.approach(
             state,
@@ -363,9 +402,23 @@ class EventSequence:
             self._team_leaves(state, team.prefix, team.robots, team.exclude_of)
         giver = f"{name}: giver robot {e.giver}"
         self.retreat_and_park(state, e.giver, given, giver, giver_exclude)
-        self.parking.park(
-            state, e.taker, f"{name}: taker robot {e.taker} waits aside", taker_exclude
-        )
+        if not self._needed_here(state, e.assembly):
+            self.parking.park(
+                state, e.taker, f"{name}: taker robot {e.taker} waits aside", taker_exclude
+            )
+
+    def _needed_here(self, state: CellState, assembly: str) -> bool:
+        """Whether the operation that uses `assembly` next needs it where it is now (a
+        hand-off where it was built, the next operation at the same pose): its taker then
+        keeps holding it there instead of carrying it aside and back (stairs-16's stairs11
+        found no way back)."""
+        ref = self.task.assembly_parts(assembly)[0]
+        here = state.part_poses()[ref]
+        for op in self.task.sequence:
+            if assembly in op.inputs and not op.initial:
+                dp, da = here.distance(self.task.world_T_part(op, ref))
+                return dp <= HOLD_ON_M and da <= HOLD_ON_RAD
+        return False
 
     def _swap(self, state: CellState, e: Pass, name: str, giver_exclude, taker_exclude) -> None:
         """A holder swap step where the assembly is (Algorithm 2 for k holders): the taker
