@@ -27,6 +27,7 @@ from assembly_cell.planners.grasp.exclusion import ExcludingDomainCache
 from assembly_cell.planners.grasp.handoff_gap import HandoffGap
 from assembly_cell.planners.grasp.plan_file import Plan
 from assembly_cell.planners.grasp.planning import plan_task
+from assembly_cell.planners.grasp.swaps import HandoffError
 from assembly_cell.planners.motion.saved import SavedMotions
 from assembly_cell.planners.results import (
     ExecutionResult,
@@ -146,11 +147,13 @@ def plan_and_schedule(
     progress: Callable[[str], None] | None = None,
     plan_progress: Callable[[int, float], None] | None = None,
 ) -> ScheduledPlan:
-    """plan_task + allocate + schedule (every motion), replanning on a move without path: the
-    configuration it ends at is dropped from its domain and the grasps are planned again, up
-    to `max_replans` times. The final plan is one `execute_plan` schedules the same way (same
-    seed), so it is the plan to save. InfeasibleError from grasp planning propagates; a move
-    still without path, or another scheduling failure, is named in `failure`."""
+    """plan_task + allocate + schedule (every motion), replanning on a move without path (the
+    configuration it ends at is dropped from its domain) or on a regrasp without hand-off
+    chain (the values of the grasp no chain leaves are dropped, `HandoffError.exclude`): the
+    grasps are planned again, up to `max_replans` times in all. The final plan is one
+    `execute_plan` schedules the same way (same seed), so it is the plan to save.
+    InfeasibleError from grasp planning propagates (a HandoffError once the replans are used
+    up); a move still without path, or another scheduling failure, is named in `failure`."""
     session = session or CellSession(task)
     base = cache or DomainCache()
     excl = ExcludingDomainCache(directory=base.directory)
@@ -175,14 +178,23 @@ def plan_and_schedule(
 
     for attempt in range(max_replans + 1):
         t0 = time.perf_counter()
-        result = plan_task(
-            task,
-            session.checker,
-            planning,
-            cache=excl,
-            progress=plan_progress,
-            handoff_gap=session.handoff_gap,
-        )
+        try:
+            result = plan_task(
+                task,
+                session.checker,
+                planning,
+                cache=excl,
+                progress=plan_progress,
+                handoff_gap=session.handoff_gap,
+            )
+        except HandoffError as exc:
+            planning_s += time.perf_counter() - t0
+            fresh = set(exc.exclude) - excl.excluded
+            if not fresh or attempt == max_replans:
+                raise
+            say("no hand-off chain leaves a grasp: dropping its values, planning grasps again")
+            excl.excluded |= fresh
+            continue
         planning_s += time.perf_counter() - t0
         t1 = time.perf_counter()
         try:

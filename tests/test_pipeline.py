@@ -12,6 +12,7 @@ from assembly_cell.planners.grasp.csp import Variable
 from assembly_cell.planners.grasp.domains import DomainCache, DomainParams
 from assembly_cell.planners.grasp.exclusion import ExcludingDomainCache
 from assembly_cell.planners.grasp.handoff_gap import HANDOFF_GAP_M, HandoffGap
+from assembly_cell.planners.grasp.swaps import HandoffError
 from assembly_cell.planners.pipeline import CellSession, plan_and_schedule, run_task
 from assembly_cell.planners.scheduling.scheduler import (
     MotionPlanningError,
@@ -115,3 +116,37 @@ def test_the_same_move_failing_again_ends_with_its_name(session, monkeypatch):
     run = run_task(session.task, session=session)
     assert not run.execution.success and run.execution.failure == "no path for the lift"
     assert run.replans == 1 and run.execution_s == 0.0 and run.schedule is None
+
+
+def test_a_regrasp_without_chain_drops_its_grasps_values_and_plans_again(session, monkeypatch):
+    """plan_and_schedule: the first planning's Algorithm 2 finds no chain and names two values
+    to leave out; the second planning runs without them. A chain failing again with nothing
+    new to leave out propagates."""
+    keys = tuple(exclude_key_variable(Variable(0, "tread1"), np.full(8, k)) for k in (1.0, 2.0))
+    caches = []
+
+    def plan_task(task, checker, config, *, cache, **kwargs):
+        caches.append(set(cache.excluded))
+        if len(caches) == 1:
+            error = HandoffError("no hand-off chain")
+            error.exclude = keys
+            raise error
+        return _Planned(len(caches))
+
+    monkeypatch.setattr(execution, "plan_task", plan_task)
+    monkeypatch.setattr(execution, "prepare", lambda task, plan, session, **kw: ("a", "s"))
+    said = []
+    out = plan_and_schedule(session.task, session=session, progress=said.append)
+    assert caches == [set(), set(keys)]
+    assert out.failure is None and out.replans == 1 and set(out.excluded) == set(keys)
+    assert "no hand-off chain" in said[0]
+
+    def always(task, checker, config, *, cache, **kwargs):
+        error = HandoffError("still no chain")
+        error.exclude = keys
+        raise error
+
+    monkeypatch.setattr(execution, "plan_task", always)
+    caches.clear()
+    with pytest.raises(HandoffError, match="still no chain"):
+        plan_and_schedule(session.task, session=session, max_replans=3)

@@ -38,6 +38,7 @@ import numpy as np
 from assembly_cell.cell import kinematics, statics
 from assembly_cell.cell.kinematics import grasp_configurations_batch
 from assembly_cell.planners.grasp import holders as holders_module
+from assembly_cell.planners.grasp import liftable as liftable_module
 from assembly_cell.planners.grasp.csp import Label, Variable
 from assembly_cell.planners.grasp.holders import (
     MAX_HOLDERS,
@@ -47,6 +48,7 @@ from assembly_cell.planners.grasp.holders import (
     stable_alone,
     stable_with_partner,
 )
+from assembly_cell.planners.grasp.liftable import liftable
 from assembly_cell.scenarios import geometry as scenario_geometry
 from assembly_cell.scenarios import grasps as scenario_grasps
 from assembly_cell.scenarios.errors import InputError
@@ -58,7 +60,7 @@ from assembly_cell.scenarios.progress import Phase
 from assembly_cell.scenarios.task import Task
 from assembly_cell.scenarios.taskfile import dumps_task
 
-DOMAIN_FORMAT = 6
+DOMAIN_FORMAT = 7
 """Bumped whenever the sampling or the filters change, so stale cache entries are ignored."""
 LOG = logging.getLogger("assembly_cell.planners.grasp")
 
@@ -139,6 +141,8 @@ class DomainStats:
     floor_collision: int = 0
     assembly_collision: int = 0
     lying_part_collision: int = 0
+    unliftable: int = 0
+    """Values of a part lying on the floor from which no raised pose is free of the robot."""
     kept: int = 0
     mass_kg: float = 0.0
     torque_limit: float = GRIPPER_TORQUE_LIMIT
@@ -161,6 +165,8 @@ class DomainStats:
         )
         if self.lying_part_collision:
             removed += f", {self.lying_part_collision} on a part lying on the floor"
+        if self.unliftable:
+            removed += f", {self.unliftable} unable to lift the part off the floor"
         if self.too_heavy and self.holders > 1:
             return (
                 f"{what} has an empty domain: the assembly ({self.mass_kg:.3g} kg) is too heavy "
@@ -220,8 +226,12 @@ def holding_configurations(
     rng_key: tuple,
     world_T_goal: Pose | None = None,
     holders: int = 1,
+    lying: bool = False,
 ) -> Domain:
     """Configurations that hold `assembly` with its parts at `world_T_parts` (the obstacles).
+
+    With `lying` (an initial grasp: the part lies on the floor) a value is kept only if the
+    robot can lift the part from it (planners.grasp.liftable).
 
     A grasp is kept when `holders` robots can hold the assembly at `world_T_goal` (its goal
     frame; default from the parts' poses) with it: alone, or with some partner grasp.
@@ -248,6 +258,10 @@ def holding_configurations(
         zip(every, judge(task, assembly, every, world_T_goal, params.torque_limit), strict=True)
     )
     world_com = world_T_goal.apply(goal_com)
+
+    def collide(qs, poses, grasped):
+        return _collisions(checker, qs, poses, grasped)
+
     for part in parts:
         reachable = []
         for gi, grasp in enumerate(task_grasps(task, part)):
@@ -280,6 +294,10 @@ def holding_configurations(
             stats["floor_collision"] += int(np.count_nonzero(env & ~own))
             stats["assembly_collision"] += int(np.count_nonzero(other & ~own & ~env))
             free = ~(env | own | other)
+            if lying and free.any():
+                lifts = liftable(qs[free], part, world_T_parts[part], collide)
+                stats["unliftable"] += int(np.count_nonzero(~lifts))
+                free[free] = lifts
             configs.extend(qs[free])
             labels.extend([Label(part, gi)] * int(np.count_nonzero(free)))
     stats["kept"] = len(labels)
@@ -417,7 +435,7 @@ def build_domains(
                 n = holders.get((k, a), 1)
                 while True:
                     domain = holding_configurations(
-                        task, a, poses, checker, params, (k, a), op.world_T_goal, n
+                        task, a, poses, checker, params, (k, a), op.world_T_goal, n, op.initial
                     )
                     if len(domain) or fixed or n >= MAX_HOLDERS:
                         break
@@ -577,6 +595,7 @@ def cache_key(task: Task, params: DomainParams, salt: str = "") -> str:
         scenario_grasps,
         scenario_geometry,
         holders_module,
+        liftable_module,
         sys.modules[__name__],
     )
     for module in modules:
@@ -681,6 +700,7 @@ class DomainCache:
             (op_index, assembly),
             op.world_T_goal,
             holders,
+            op.initial,
         )
         self.build_s += time.perf_counter() - t0
         self.builds += 1

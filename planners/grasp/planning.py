@@ -50,6 +50,7 @@ from assembly_cell.planners.grasp.domains import (
     shuffled,
 )
 from assembly_cell.planners.grasp.exact import exact
+from assembly_cell.planners.grasp.exclusion import ExcludedValue
 from assembly_cell.planners.grasp.handoff_gap import HandoffGap
 from assembly_cell.planners.grasp.holders import WristShares, arm_loads, holders_can_hold
 from assembly_cell.planners.grasp.naive import naive
@@ -284,7 +285,9 @@ def plan_task(
                         max_spares=config.max_handoff_steps,
                     )
                 except HandoffError as swap_error:
-                    raise HandoffError(f"{chain_error}; {swap_error}") from None
+                    error = HandoffError(f"{chain_error}; {swap_error}")
+                    error.exclude = _former_label_values(link.sources[0][0], values, domains)
+                    raise error from None
                 steps = swap_steps[lid]
                 swapped[lid] = (steps, frame)
             regrasp_wall.append(time.perf_counter() - started)
@@ -331,6 +334,21 @@ def plan_task(
         collision_checks=checks,
         params=params,
         regrasp_wall_s=tuple(regrasp_wall),
+    )
+
+
+def _former_label_values(
+    former: Variable, values: Mapping[Variable, Holding], domains: Mapping[Variable, Domain]
+) -> tuple[ExcludedValue, ...]:
+    """Every value of `former`'s domain with the grasp it holds in `values`: the hand-off
+    sites' domains do not depend on which of them the giver stood at, so when no chain leaves
+    that grasp, planning again without only the one value would most likely pick its twin."""
+    label = values[former].label
+    domain = domains[former]
+    return tuple(
+        ExcludedValue.of_variable(former, q)
+        for q, lab in zip(domain.configs, domain.labels, strict=True)
+        if lab == label
     )
 
 

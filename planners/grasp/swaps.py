@@ -33,7 +33,11 @@ from assembly_cell.scenarios.task import Task
 
 class HandoffError(InfeasibleError):
     """Algorithm 2 found no hand-off chain for a regrasp of an otherwise complete grasp plan
-    (not a time-out: Algorithm 1 had a plan)."""
+    (not a time-out: Algorithm 1 had a plan). `exclude` (set by `plan_task`) names the values
+    to leave out when grasps are planned again: every value of the regrasp's former variable
+    with the grasp that no chain leaves (planners.grasp.exclusion.ExcludedValue)."""
+
+    exclude: tuple = ()
 
 
 def holder_numbers(variables) -> dict[tuple[int, str], int]:
