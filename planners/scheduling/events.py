@@ -81,15 +81,22 @@ class EventSequence:
             )
 
     def approach(self, state, robot, q_goal, part, name, exclude) -> None:
-        """Pre-grasp pose (planned), then straight along the TCP z to q_goal ignoring `part`."""
+        """Pre-grasp pose (planned), then straight along the TCP z to q_goal ignoring `part`.
+
+        Without a pre-grasp pose the way to q_goal counts `part` like everything else: only
+        the last `approach_m` along the TCP z may pass where the part is. (Planned ignoring
+        it, grid-2x2's takers drove their palms into the plate they were to take, pushing the
+        giver's wrist round by 24 degrees: the grasp seated 41 mm off.)"""
         pre = self.nearby.backed_off(state, robot, q_goal)
-        if pre is not None:
-            far = self.nearby.base_backed(state, robot, pre)
-            if far is not None:
-                self.parking.plan_move(state, robot, far, f"{name}: to pre-grasp", exclude=exclude)
-                self.parking.plan_move(state, robot, pre, f"{name}: in", exclude=exclude, fine=True)
-            else:
-                self.parking.plan_move(state, robot, pre, f"{name}: to pre-grasp", exclude=exclude)
+        if pre is None:
+            self.straight_tcp_move(state, robot, q_goal, f"{name}: approach", exclude=exclude)
+            return
+        far = self.nearby.base_backed(state, robot, pre)
+        if far is not None:
+            self.parking.plan_move(state, robot, far, f"{name}: to pre-grasp", exclude=exclude)
+            self.parking.plan_move(state, robot, pre, f"{name}: in", exclude=exclude, fine=True)
+        else:
+            self.parking.plan_move(state, robot, pre, f"{name}: to pre-grasp", exclude=exclude)
         self.straight_tcp_move(
             state, robot, q_goal, f"{name}: approach", ignore=(part,), exclude=exclude
         )
