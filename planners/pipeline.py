@@ -149,8 +149,10 @@ def plan_and_schedule(
     """plan_task + allocate + schedule (every motion), replanning on a move without path: the
     configuration it ends at is dropped from its domain and the grasps are planned again, up
     to `max_replans` times. The final plan is one `execute_plan` schedules the same way (same
-    seed), so it is the plan to save. InfeasibleError from grasp planning propagates; a move
-    still without path, or another scheduling failure, is named in `failure`."""
+    seed), so it is the plan to save. InfeasibleError from grasp planning propagates (a
+    regrasp without hand-off chain or swap after plan_task's own replans, which drop the grasps
+    it needed); a move still without path, or another scheduling failure, is named in
+    `failure`."""
     session = session or CellSession(task)
     base = cache or DomainCache()
     excl = ExcludingDomainCache(directory=base.directory)

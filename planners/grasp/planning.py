@@ -276,7 +276,9 @@ def _plan_once(
                     )
                 except HandoffError as swap_error:
                     error = HandoffError(f"{chain_error}; {swap_error}")
-                    raise _NoHandoff(error, _unreached(csp, domains, assignment, [lid])) from None
+                    giver = _former_label_values(link.sources[0][0], values, domains)
+                    taker = _unreached(csp, domains, assignment, [lid])
+                    raise _NoHandoff(error, taker | frozenset(giver)) from None
                 steps = swap_steps[lid]
                 swapped[lid] = (steps, frame)
             regrasp_wall.append(time.perf_counter() - started)
@@ -323,6 +325,21 @@ def _plan_once(
         collision_checks=checks,
         params=params,
         regrasp_wall_s=tuple(regrasp_wall),
+    )
+
+
+def _former_label_values(
+    former: Variable, values: Mapping[Variable, Holding], domains: Mapping[Variable, Domain]
+) -> tuple[ExcludedValue, ...]:
+    """Every value of `former`'s domain with the grasp it holds in `values`: the hand-off
+    sites' domains do not depend on which of them the giver stood at, so when no chain leaves
+    that grasp, planning again without only the one value would most likely pick its twin."""
+    label = values[former].label
+    domain = domains[former]
+    return tuple(
+        ExcludedValue.of_variable(former, q)
+        for q, lab in zip(domain.configs, domain.labels, strict=True)
+        if lab == label
     )
 
 

@@ -33,7 +33,8 @@ from assembly_cell.scenarios.task import Task
 
 class HandoffError(InfeasibleError):
     """Algorithm 2 found no hand-off chain for a regrasp of an otherwise complete grasp plan
-    (not a time-out: Algorithm 1 had a plan)."""
+    (not a time-out: Algorithm 1 had a plan); `plan_task` plans the grasps again before it
+    lets one through."""
 
 
 def holder_numbers(variables) -> dict[tuple[int, str], int]:
