@@ -146,22 +146,6 @@ def plan_task(
     raise AssertionError("unreachable")
 
 
-def _unreached(csp: GraspCSP, domains, assignment, links) -> frozenset[ExcludedValue]:
-    """Every value of the regrasped links' targets that has the grasp they were to take."""
-    out = set()
-    for lid in links:
-        v = csp.links[lid].target
-        k = csp.index[v]
-        label = csp.domains[k][assignment[k]]
-        d = domains[v]
-        out.update(
-            ExcludedValue.of_variable(v, q)
-            for q, lab in zip(d.configs, d.labels, strict=True)
-            if lab == label
-        )
-    return frozenset(out)
-
-
 def _plan_once(
     task: Task,
     checker,
@@ -235,8 +219,8 @@ def _plan_once(
                     max_spares=config.max_handoff_steps,
                 )
             except HandoffError as exc:
-                regrasped = [g for g in group if g not in grasp_plan.transfers]
-                raise _NoHandoff(exc, _unreached(csp, domains, assignment, regrasped)) from None
+                takers = [csp.links[g].target for g in group if g not in grasp_plan.transfers]
+                raise _NoHandoff(exc, _grasp_values(takers, values, domains)) from None
             regrasp_wall.append(time.perf_counter() - started)
             regrasps.append(swap)
             checks += swap.collision_checks
@@ -276,9 +260,8 @@ def _plan_once(
                     )
                 except HandoffError as swap_error:
                     error = HandoffError(f"{chain_error}; {swap_error}")
-                    giver = _former_label_values(link.sources[0][0], values, domains)
-                    taker = _unreached(csp, domains, assignment, [lid])
-                    raise _NoHandoff(error, taker | frozenset(giver)) from None
+                    both = (link.target, link.sources[0][0])
+                    raise _NoHandoff(error, _grasp_values(both, values, domains)) from None
                 steps = swap_steps[lid]
                 swapped[lid] = (steps, frame)
             regrasp_wall.append(time.perf_counter() - started)
@@ -328,18 +311,17 @@ def _plan_once(
     )
 
 
-def _former_label_values(
-    former: Variable, values: Mapping[Variable, Holding], domains: Mapping[Variable, Domain]
-) -> tuple[ExcludedValue, ...]:
-    """Every value of `former`'s domain with the grasp it holds in `values`: the hand-off
-    sites' domains do not depend on which of them the giver stood at, so when no chain leaves
-    that grasp, planning again without only the one value would most likely pick its twin."""
-    label = values[former].label
-    domain = domains[former]
-    return tuple(
-        ExcludedValue.of_variable(former, q)
-        for q, lab in zip(domain.configs, domain.labels, strict=True)
-        if lab == label
+def _grasp_values(
+    variables, values: Mapping[Variable, Holding], domains: Mapping[Variable, Domain]
+) -> frozenset[ExcludedValue]:
+    """Every value of each variable's domain with the grasp it holds in `values`: the hand-off
+    sites' domains do not depend on which of them a giver or taker stood at, so planning again
+    without only the one value would most likely pick its twin."""
+    return frozenset(
+        ExcludedValue.of_variable(v, q)
+        for v in variables
+        for q, lab in zip(domains[v].configs, domains[v].labels, strict=True)
+        if lab == values[v].label
     )
 
 
