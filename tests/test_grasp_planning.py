@@ -513,3 +513,13 @@ def test_a_regrasp_algorithm_2_cannot_plan_drops_its_grasp_and_plans_again(
     with pytest.raises(HandoffError, match="never; never"):
         plan_task(task, checker, config, cache=cache)
     assert len(calls) == 2 * (planning.HANDOFF_REPLANS + 1)
+
+
+def test_the_callers_cache_counts_the_domains_plan_task_reads(stairs2, cache):
+    """`plan` says whether domains were cached from its cache's hits: plan_task reads through
+    the caller's cache, not a copy of it."""
+    task, checker = stairs2
+    plan_task(task, checker, PlanningConfig(planner="naive", seed=0), cache=cache)
+    hits = cache.hits
+    plan_task(task, checker, PlanningConfig(planner="naive", seed=0), cache=cache)
+    assert cache.hits == hits + 1

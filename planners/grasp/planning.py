@@ -128,21 +128,20 @@ def plan_task(
     or holder swap for a regrasp, the grasp its new holders were to take is dropped from their
     domains and the grasps are planned again, up to `HANDOFF_REPLANS` times (the paper's
     Algorithm 2 would stop there); then HandoffError."""
-    base = cache or DomainCache()
-    if isinstance(base, ExcludingDomainCache):
-        excluding = base
-    else:
-        excluding = ExcludingDomainCache(directory=base.directory)
+    cache = cache or DomainCache()
     if handoff_gap is None:
         handoff_gap = HandoffGap.for_checker(task, checker)
     for attempt in range(HANDOFF_REPLANS + 1):
         try:
-            return _plan_once(task, checker, config, excluding, progress, handoff_gap)
+            return _plan_once(task, checker, config, cache, progress, handoff_gap)
         except _NoHandoff as failed:
-            if attempt == HANDOFF_REPLANS or failed.exclude <= excluding.excluded:
+            if not isinstance(cache, ExcludingDomainCache):
+                # only once a replan needs it: the caller's cache keeps counting the first read
+                cache = ExcludingDomainCache(directory=cache.directory)
+            if attempt == HANDOFF_REPLANS or failed.exclude <= cache.excluded:
                 raise failed.error from None
             LOG.warning("%s: dropping that grasp, planning grasps again", failed.error)
-            excluding.excluded |= failed.exclude
+            cache.excluded |= failed.exclude
     raise AssertionError("unreachable")
 
 
