@@ -384,6 +384,22 @@ class EventSequence:
         except MotionPlanningError:
             if not self._in_place(state, e.giver, e.giver_holding.config):
                 raise
+        given = self._give(state, e, name, taker_exclude, state.take, "robots swap")
+        if state.holding_team is not None:
+            team = state.holding_team
+            state.holding_team = None
+            self._team_leaves(state, team.prefix, team.robots, team.exclude_of)
+        giver = f"{name}: giver robot {e.giver}"
+        self.retreat_and_park(state, e.giver, given, giver, giver_exclude)
+        if not self._needed_here(state, e.assembly):
+            self.parking.park(
+                state, e.taker, f"{name}: taker robot {e.taker} waits aside", taker_exclude
+            )
+
+    def _give(self, state: CellState, e: Pass, name: str, taker_exclude, take, what: str):
+        """The taker approaches and grasps, the giver lets go (one Give step named `what`):
+        `take` is state.take (the taker alone holds the assembly) or state.share (with the
+        holders that stay). Returns what the giver held."""
         part = e.taker_holding.label.part
         self.approach(
             state,
@@ -397,22 +413,11 @@ class EventSequence:
         poses = state.part_poses()
         parts = {p: poses[p] for p in self.task.assembly_parts(e.assembly)}
         state.let_go(e.giver)
-        state.take(e.taker, part, parts)
+        take(e.taker, part, parts)
         tcp_T_part = world_T_tcp(e.taker_holding.config).inverse() @ parts[part]
         gripper_T_part = Pose((0.0, 0.0, TCP_OFFSET)) @ tcp_T_part
-        state.steps.append(
-            Give(e.giver, given, e.taker, part, f"{name}: robots swap", gripper_T_part)
-        )
-        if state.holding_team is not None:
-            team = state.holding_team
-            state.holding_team = None
-            self._team_leaves(state, team.prefix, team.robots, team.exclude_of)
-        giver = f"{name}: giver robot {e.giver}"
-        self.retreat_and_park(state, e.giver, given, giver, giver_exclude)
-        if not self._needed_here(state, e.assembly):
-            self.parking.park(
-                state, e.taker, f"{name}: taker robot {e.taker} waits aside", taker_exclude
-            )
+        state.steps.append(Give(e.giver, given, e.taker, part, f"{name}: {what}", gripper_T_part))
+        return given
 
     def _needed_here(self, state: CellState, assembly: str) -> bool:
         """Whether the operation that uses `assembly` next needs it where it is now (a
@@ -437,25 +442,7 @@ class EventSequence:
             released = state.let_go(robot)
             state.steps.append(Release(robot, released, f"{name}: robot {robot} lets go"))
             self.retreat_and_park(state, robot, released, f"{name}: robot {robot}")
-        part = e.taker_holding.label.part
-        self.approach(
-            state,
-            e.taker,
-            e.taker_holding.config,
-            part,
-            f"{name}: taker robot {e.taker}",
-            taker_exclude,
-        )
-        given = state.grip[e.giver]
-        poses = state.part_poses()
-        parts = {p: poses[p] for p in self.task.assembly_parts(e.assembly)}
-        state.let_go(e.giver)
-        state.share(e.taker, part, parts)
-        tcp_T_part = world_T_tcp(e.taker_holding.config).inverse() @ parts[part]
-        gripper_T_part = Pose((0.0, 0.0, TCP_OFFSET)) @ tcp_T_part
-        state.steps.append(
-            Give(e.giver, given, e.taker, part, f"{name}: holders swap", gripper_T_part)
-        )
+        given = self._give(state, e, name, taker_exclude, state.share, "holders swap")
         giver = f"{name}: giver robot {e.giver}"
         self.retreat_and_park(state, e.giver, given, giver, giver_exclude)
         for robot in e.then_leaving:
