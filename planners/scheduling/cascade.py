@@ -132,6 +132,30 @@ def dog_legs(a: np.ndarray, b: np.ndarray, carrying: bool) -> list[list[np.ndarr
     return legs
 
 
+BRANCH_JUMP_RAD = 0.3
+"""A straight-line IK path is refused where an arm joint would jump more than this (rad)
+between two waypoints: the nearest IK branch is then another branch."""
+
+
+def arm_change(a: np.ndarray, b: np.ndarray) -> float:
+    """The largest arm-joint change (rad) between two configurations."""
+    return float(np.max(np.abs(a[3:] - b[3:])))
+
+
+def nearest_arm_first(options, q: np.ndarray) -> list[np.ndarray]:
+    """IK options sorted by `arm_change` from q, nearest first (ties keep their order)."""
+    return sorted(options, key=lambda c: arm_change(c, q))
+
+
+def _nearest_branch(options, prev: np.ndarray) -> np.ndarray | None:
+    """The IK option whose arm joints are nearest `prev`'s, or None when there is none or it
+    jumps more than `BRANCH_JUMP_RAD`."""
+    if not options:
+        return None
+    best = nearest_arm_first(options, prev)[0]
+    return None if arm_change(best, prev) > BRANCH_JUMP_RAD else best
+
+
 def cartesian_waypoints(start: np.ndarray, goal: np.ndarray) -> np.ndarray | None:
     """Joint waypoints (base fixed at goal's) moving the TCP on the straight line from
     start's TCP to goal's, orientation kept: IK every `CARTESIAN_STEP_M`, nearest branch."""
@@ -139,12 +163,10 @@ def cartesian_waypoints(start: np.ndarray, goal: np.ndarray) -> np.ndarray | Non
     n = max(2, math.ceil(float(np.linalg.norm(b.pos - a.pos)) / CARTESIAN_STEP_M))
     out = [start]
     for s in np.linspace(0.0, 1.0, n + 1)[1:-1]:
-        options = ik_for_base(Pose(a.pos + s * (b.pos - a.pos), b.quat), goal[:3])
-        if not options:
-            return None
-        prev = out[-1]
-        best = min(options, key=lambda c: float(np.max(np.abs(c[3:] - prev[3:]))))
-        if float(np.max(np.abs(best[3:] - prev[3:]))) > 0.3:
+        best = _nearest_branch(
+            ik_for_base(Pose(a.pos + s * (b.pos - a.pos), b.quat), goal[:3]), out[-1]
+        )
+        if best is None:
             return None
         out.append(np.r_[goal[:3], best[3:]])
     out.append(goal)
@@ -180,15 +202,11 @@ def still_tcp_waypoints(start: np.ndarray, goal: np.ndarray) -> np.ndarray | Non
     out = [start]
     for s in np.linspace(0.0, 1.0, n + 1)[1:-1]:
         base = start[:3] + s * delta
-        options = ik_for_base(b, base)
-        if not options:
-            return None
-        prev = out[-1]
-        best = min(options, key=lambda c: float(np.max(np.abs(c[3:] - prev[3:]))))
-        if float(np.max(np.abs(best[3:] - prev[3:]))) > 0.3:
+        best = _nearest_branch(ik_for_base(b, base), out[-1])
+        if best is None:
             return None
         out.append(np.r_[base, best[3:]])
-    if float(np.max(np.abs(goal[3:] - out[-1][3:]))) > 0.3:
+    if arm_change(goal, out[-1]) > BRANCH_JUMP_RAD:
         return None
     out.append(goal)
     return np.array(out)

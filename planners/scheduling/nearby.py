@@ -17,6 +17,7 @@ from assembly_cell.planners.scheduling.cascade import (
     CARTESIAN_STEP_M,
     MoveCascade,
     cartesian_waypoints,
+    nearest_arm_first,
     polyline_valid,
 )
 from assembly_cell.planners.scheduling.state import CellState
@@ -25,8 +26,7 @@ from assembly_cell.scenarios.poses import Pose
 
 def shifted_options(q: np.ndarray, world_T_new_tcp: Pose) -> list[np.ndarray]:
     """Configurations with q's base that put the TCP at world_T_new_tcp, nearest arm first."""
-    options = ik_for_base(world_T_new_tcp, q[:3])
-    return sorted(options, key=lambda c: float(np.max(np.abs(c[3:] - q[3:]))))
+    return nearest_arm_first(ik_for_base(world_T_new_tcp, q[:3]), q)
 
 
 class NearbyPoses:
@@ -179,9 +179,7 @@ class NearbyPoses:
             base = np.r_[q[:2] + back * away, q[2]]
             for h in (d, 1.5 * d, 0.6 * d, 0.3 * d):
                 target = Pose(tcp.pos + (0.0, 0.0, h), tcp.quat)
-                options = ik_for_base(target, base)
-                options.sort(key=lambda c: float(np.max(np.abs(c[3:] - q[3:]))))
-                for option in options:
+                for option in nearest_arm_first(ik_for_base(target, base), q):
                     if valid(option):
                         return option
         return None
@@ -204,9 +202,7 @@ class NearbyPoses:
             target = Pose(tcp.pos + (0.0, 0.0, h), tcp.quat)
             for a, b in offsets:
                 base = np.r_[q[:2] + a * out + b * side, q[2]]
-                for option in sorted(
-                    ik_for_base(target, base), key=lambda c: float(np.max(np.abs(c[3:] - q[3:])))
-                ):
+                for option in nearest_arm_first(ik_for_base(target, base), q):
                     if valid(option):
                         return option
         return None

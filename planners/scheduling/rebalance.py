@@ -23,6 +23,7 @@ from assembly_cell.planners.grasp.holders import arm_statics, world_com
 from assembly_cell.planners.scheduling.cascade import (
     STILL_TCP_M,
     STILL_TCP_RAD,
+    nearest_arm_first,
     still_tcp_waypoints,
     toward,
 )
@@ -61,7 +62,7 @@ def same_branch_goal(
         options = ik_for_base(there, base)
         if not options:
             continue
-        q = min(options, key=lambda c: float(np.max(np.abs(c[3:] - start[3:]))))
+        q = nearest_arm_first(options, start)[0]
         if still_tcp_waypoints(start, q) is None:
             continue
         if any(checker.robots_collide(q, other) for other in team):
